@@ -1,0 +1,1 @@
+"""mink IK pick-and-place for the arm: knows the arm and poses, not goals."""

@@ -1,0 +1,1 @@
+"""The MuJoCo world, the simulated human's hand and the perception shim (physics, not beliefs)."""
