@@ -1,0 +1,135 @@
+"""Scenario files: the shipped ones load, and bad ones fail naming the field."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from scenarios import scenario
+from scenarios.scenario import Anchor, ScenarioError
+
+KNOWN = ("T", "L", "S", "O")
+
+
+def _valid() -> dict[str, Any]:
+    return {
+        "name": "t",
+        "goals": ["T", "L"],
+        "true_goal": "T",
+        "prior": {"T": 0.2, "L": 0.8},
+        "human": "h2",
+        "robot": "ppbr",
+        "anchor": {"x": 0.5, "y": 0.0, "yaw_deg": 10.0},
+        "seed": 3,
+    }
+
+
+def _load(raw: dict[str, Any]) -> scenario.Scenario:
+    return scenario.from_dict(raw, source="x.toml", known_goals=KNOWN)
+
+
+def test_valid_dict_round_trips_fields() -> None:
+    s = _load(_valid())
+    assert s.goals == ("T", "L")
+    assert s.prior_dict() == {"T": 0.2, "L": 0.8}
+    assert s.beta_h == math.inf and s.beta_r == 1.0 and s.convention == "paper"
+    assert s.anchor == Anchor(0.5, 0.0, 10.0)
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"goals": ["T", "Q"]}, "goals"),
+        ({"goals": ["T"]}, "goals"),
+        ({"goals": ["T", "T"]}, "goals"),
+        ({"true_goal": "S"}, "true_goal"),
+        ({"prior": {"T": 0.3, "L": 0.8}}, "prior"),
+        ({"prior": {"T": -0.2, "L": 1.2}}, "prior"),
+        ({"prior": {"T": 1.0}}, "prior"),
+        ({"prior": [0.5]}, "prior"),
+        ({"beta_h": -1.0}, "beta_h"),
+        ({"beta_r": "fast"}, "beta_r"),
+        ({"convention": "other"}, "convention"),
+        ({"human": "h3"}, "human"),
+        ({"robot": "r9"}, "robot"),
+        ({"anchor": {"x": 2.0, "y": 0.0}}, "anchor.x"),
+        ({"anchor": {"x": 0.5, "y": 0.9}}, "anchor.y"),
+        ({"anchor": "somewhere"}, "anchor"),
+        ({"seed": -1}, "seed"),
+        ({"gamma": 1.5}, "gamma"),
+        ({"colour": "red"}, "colour"),
+    ],
+)
+def test_bad_field_is_named(change: dict[str, Any], field: str) -> None:
+    raw = _valid() | change
+    with pytest.raises(ScenarioError, match=f"'{field}'"):
+        _load(raw)
+
+
+def test_missing_field_is_named() -> None:
+    raw = _valid()
+    del raw["true_goal"]
+    with pytest.raises(ScenarioError, match="'true_goal'"):
+        _load(raw)
+
+
+def test_goals_of_different_sizes_are_refused() -> None:
+    sizes = {"T": 4, "L": 4, "S": 5}
+    raw = _valid() | {"goals": ["T", "L", "S"], "prior": [0.2, 0.4, 0.4]}
+    with pytest.raises(ScenarioError, match="same number of blocks"):
+        scenario.from_dict(raw, known_goals=KNOWN, goal_sizes=sizes.__getitem__)
+
+
+def test_random_anchor_is_seeded_and_inside_workspace() -> None:
+    raw = _valid() | {"anchor": "random"}
+    a1 = _load(raw).anchor_pose()
+    a2 = _load(raw).anchor_pose()
+    a3 = _load(raw | {"seed": 4}).anchor_pose()
+    assert a1 == a2 and a1 != a3
+    for a in (a1, a3):
+        assert scenario.WORKSPACE_X[0] <= a.x <= scenario.WORKSPACE_X[1]
+        assert scenario.WORKSPACE_Y[0] <= a.y <= scenario.WORKSPACE_Y[1]
+
+
+def test_overrides_validate_and_renormalise() -> None:
+    s = _load(_valid() | {"goals": ["T", "L", "S"], "prior": [0.2, 0.2, 0.6]})
+    o = s.with_overrides(prior=0.5, robot="ioc", seed=9)
+    assert o.robot == "ioc" and o.seed == 9
+    assert o.prior == pytest.approx((0.5, 0.125, 0.375))
+    with pytest.raises(ScenarioError, match="robot"):
+        s.with_overrides(robot="nope")
+    with pytest.raises(ScenarioError, match="prior"):
+        s.with_overrides(prior=1.5)
+
+
+def test_bad_toml_names_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "broken.toml"
+    path.write_text("name = \n")
+    with pytest.raises(ScenarioError, match="broken.toml"):
+        scenario.load(str(path), known_goals=KNOWN)
+
+
+def test_unknown_scenario_name_lists_shipped() -> None:
+    with pytest.raises(ScenarioError, match="corrigibility"):
+        scenario.scenario_path("no-such-scenario")
+
+
+@pytest.mark.parametrize("name", ["corrigibility", "literal-human"])
+def test_shipped_scenarios_load_against_the_library(name: str) -> None:
+    s = scenario.load(name)
+    assert s.name == name
+    assert set(s.goals) >= {"T", "L"}
+
+
+def test_shipped_scenarios_include_a_larger_goal_set() -> None:
+    sizes = [len(scenario.load(n).goals) for n in scenario.shipped_names()]
+    assert max(sizes) > 2
+
+
+def test_corrigibility_is_the_papers_case() -> None:
+    s = scenario.load("corrigibility")
+    assert s.prior_dict() == {"T": 0.2, "L": 0.8}
+    assert (s.true_goal, s.human, s.beta_h, s.convention) == ("T", "h2", math.inf, "paper")
