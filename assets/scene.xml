@@ -1,0 +1,163 @@
+<mujoco model="ppbr scene">
+  <!--
+    The block-building world: a table, twelve 5 cm cubes in two supply rows, the human's
+    kinematic hand and the arm (arm.xml). Layout: docs/ARCHITECTURE.md, "Scene layout".
+
+    Physics settings, chosen by measurement on this scene (see sim/world.py and the model test):
+    - timestep 2 ms: at 5 ms a cube dropped 2 mm onto another one rattles and a friction grasp
+      by box pads loses its hold; 2 ms keeps both still and the whole scene still runs far
+      above 10x real time.
+    - Newton solver, few iterations: the scene has at most a few dozen contacts; Newton
+      converges in 2-4 iterations here, so 30 is a cap that is never the bottleneck.
+    - elliptic cones with impratio 10: friction grasps that do not creep (NOTES.md); with
+      pyramidal cones a stacked cube slides off its neighbour by a millimetre when released.
+    - implicitfast integrator: damping of the arm's position servos is integrated implicitly.
+  -->
+  <include file="arm.xml"/>
+
+  <compiler angle="radian" autolimits="true"/>
+
+  <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="30"
+          ls_iterations="20" tolerance="1e-10" cone="elliptic" impratio="10">
+    <flag sleep="enable"/>
+  </option>
+
+  <size memory="20M"/>
+
+  <statistic center="0.5 0 0.2" extent="0.9"/>
+
+  <visual>
+    <global offwidth="1280" offheight="960" azimuth="150" elevation="-30"/>
+    <headlight diffuse="0.5 0.5 0.5" ambient="0.25 0.25 0.25" specular="0 0 0"/>
+    <quality shadowsize="2048"/>
+    <rgba haze="0.15 0.25 0.35 1"/>
+  </visual>
+
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
+             width="512" height="512" mark="edge" markrgb="0.8 0.8 0.8"/>
+    <material name="floor" texture="grid" texrepeat="8 8" reflectance="0.1"/>
+    <material name="table" rgba="0.62 0.50 0.38 1"/>
+    <material name="table_leg" rgba="0.35 0.28 0.22 1"/>
+    <material name="human_cube" rgba="0.90 0.45 0.10 1"/>
+    <material name="robot_cube" rgba="0.15 0.45 0.85 1"/>
+    <material name="human_supply" rgba="0.90 0.45 0.10 0.25"/>
+    <material name="robot_supply" rgba="0.15 0.45 0.85 0.25"/>
+    <material name="hand" rgba="0.95 0.80 0.70 0.6"/>
+  </asset>
+
+  <default>
+    <default class="scene">
+      <!-- Static furniture: collides with everything that moves (contype/conaffinity 1). -->
+      <geom contype="1" conaffinity="1" friction="1 0.005 0.0001"/>
+      <default class="table_leg">
+        <geom type="box" size="0.03 0.03 0.36" pos="0 0 -0.39" material="table_leg"
+              contype="0" conaffinity="0"/>
+      </default>
+    </default>
+    <default class="cube">
+      <!--
+        A 5 cm, 0.1 kg cube. condim 4 adds torsional friction so a cube set down on another
+        one does not spin; solref 0.005 stiffens the contact (default 0.02 lets a stack of
+        three sink ~0.4 mm) while staying above 2 timesteps; margin 0 keeps neighbours that
+        touch face to face free of forces.
+      -->
+      <geom type="box" size="0.025 0.025 0.025" mass="0.1" condim="4"
+            friction="1 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"
+            contype="1" conaffinity="1"/>
+      <joint type="free" damping="0.0005"/>
+    </default>
+    <default class="supply">
+      <site type="box" size="0.24 0.045 0.0005" group="2"/>
+    </default>
+    <default class="human_hand">
+      <!-- The human's hand is kinematic and never touches anything: visual only. -->
+      <geom type="ellipsoid" size="0.045 0.035 0.02" pos="0 0 0.045" material="hand"
+            contype="0" conaffinity="0" mass="0" group="1"/>
+    </default>
+    <default class="human_grip">
+      <!-- Weld set from the cube's pose at grasp time (sim/hand.py writes relpose). -->
+      <equality solref="0.01 1" solimp="0.95 0.99 0.001" active="false"/>
+    </default>
+  </default>
+
+  <worldbody>
+    <light name="key" pos="0.4 -0.6 1.6" dir="0 0.4 -1" directional="true" castshadow="true"
+           diffuse="0.7 0.7 0.7"/>
+    <light name="fill" pos="1.4 0.8 1.2" dir="-0.7 -0.4 -0.6" directional="true"
+           castshadow="false" diffuse="0.3 0.3 0.3"/>
+
+    <geom name="floor" class="scene" type="plane" size="0 0 0.05" pos="0 0 -0.75"
+          material="floor"/>
+
+    <!-- Table: top surface at z = 0 (sim.world.TABLE_Z), x in [-0.3, 1.1], y in [-0.6, 0.6]. -->
+    <body name="table" pos="0.4 0 0" childclass="scene">
+      <geom name="table" type="box" size="0.7 0.6 0.02" pos="0 0 -0.02" material="table"/>
+      <geom name="table_leg0" class="table_leg" pos="0.63 0.53 -0.39"/>
+      <geom name="table_leg1" class="table_leg" pos="0.63 -0.53 -0.39"/>
+      <geom name="table_leg2" class="table_leg" pos="-0.63 0.53 -0.39"/>
+      <geom name="table_leg3" class="table_leg" pos="-0.63 -0.53 -0.39"/>
+    </body>
+
+    <!-- Supply areas: the rows of home poses, x from 0.30 with spacing 0.08. -->
+    <site name="supply_human" class="supply" pos="0.5 0.35 0.0005" material="human_supply"/>
+    <site name="supply_robot" class="supply" pos="0.5 -0.35 0.0005" material="robot_supply"/>
+
+    <!-- Cubes at their home poses (sim.world.World.reset puts them back there). -->
+    <body name="cube_h0" pos="0.30 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h0"/><geom name="cube_h0" material="human_cube"/>
+    </body>
+    <body name="cube_h1" pos="0.38 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h1"/><geom name="cube_h1" material="human_cube"/>
+    </body>
+    <body name="cube_h2" pos="0.46 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h2"/><geom name="cube_h2" material="human_cube"/>
+    </body>
+    <body name="cube_h3" pos="0.54 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h3"/><geom name="cube_h3" material="human_cube"/>
+    </body>
+    <body name="cube_h4" pos="0.62 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h4"/><geom name="cube_h4" material="human_cube"/>
+    </body>
+    <body name="cube_h5" pos="0.70 0.35 0.025" childclass="cube">
+      <freejoint name="cube_h5"/><geom name="cube_h5" material="human_cube"/>
+    </body>
+    <body name="cube_r0" pos="0.30 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r0"/><geom name="cube_r0" material="robot_cube"/>
+    </body>
+    <body name="cube_r1" pos="0.38 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r1"/><geom name="cube_r1" material="robot_cube"/>
+    </body>
+    <body name="cube_r2" pos="0.46 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r2"/><geom name="cube_r2" material="robot_cube"/>
+    </body>
+    <body name="cube_r3" pos="0.54 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r3"/><geom name="cube_r3" material="robot_cube"/>
+    </body>
+    <body name="cube_r4" pos="0.62 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r4"/><geom name="cube_r4" material="robot_cube"/>
+    </body>
+    <body name="cube_r5" pos="0.70 -0.35 0.025" childclass="cube">
+      <freejoint name="cube_r5"/><geom name="cube_r5" material="robot_cube"/>
+    </body>
+
+    <!-- The human's hand, parked above its supply row. -->
+    <body name="hand" mocap="true" pos="0.5 0.45 0.25" childclass="human_hand">
+      <geom name="hand"/>
+      <site name="hand" size="0.004" rgba="1 0.8 0.7 1" group="3"/>
+    </body>
+
+    <!-- Cameras for the demo video. -->
+    <camera name="front34" mode="targetbody" target="table" pos="1.25 -0.75 0.75"/>
+    <camera name="top" pos="0.5 0 1.35" xyaxes="0 -1 0 1 0 0"/>
+  </worldbody>
+
+  <equality>
+    <weld name="hand_grip_h0" class="human_grip" body1="hand" body2="cube_h0"/>
+    <weld name="hand_grip_h1" class="human_grip" body1="hand" body2="cube_h1"/>
+    <weld name="hand_grip_h2" class="human_grip" body1="hand" body2="cube_h2"/>
+    <weld name="hand_grip_h3" class="human_grip" body1="hand" body2="cube_h3"/>
+    <weld name="hand_grip_h4" class="human_grip" body1="hand" body2="cube_h4"/>
+    <weld name="hand_grip_h5" class="human_grip" body1="hand" body2="cube_h5"/>
+  </equality>
+</mujoco>

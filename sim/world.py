@@ -1,0 +1,269 @@
+"""The MuJoCo world of the block game: load, reset from a seed, step, settle, read the blocks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from sim.errors import NotSettled, SceneError, UnknownBlock
+
+Owner = Literal["human", "robot"]
+
+SCENE_PATH = Path(__file__).resolve().parents[1] / "assets" / "scene.xml"
+TABLE_Z = 0.0
+"""Height of the table's top surface (world frame, metres)."""
+BLOCK_EDGE = 0.05
+"""Edge of every cube (metres)."""
+N_BLOCKS_PER_OWNER = 6
+SUPPLY_SITES: dict[Owner, str] = {"human": "supply_human", "robot": "supply_robot"}
+_PREFIXES: dict[str, Owner] = {"cube_h": "human", "cube_r": "robot"}
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """An axis-aligned rectangle on the table (world x, y)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    def contains(self, point: np.ndarray) -> bool:
+        """Whether the point's x, y lie inside (boundary included)."""
+        return bool(self.x[0] <= point[0] <= self.x[1] and self.y[0] <= point[1] <= self.y[1])
+
+
+WORKSPACE = Bounds(x=(0.35, 0.65), y=(-0.15, 0.15))
+"""Where anchors (the first block of a structure) go."""
+STRUCTURE_BOUNDS = Bounds(x=(0.20, 0.80), y=(-0.30, 0.30))
+"""Where any block of a structure may be: the workspace plus three cells on every side."""
+TABLE_BOUNDS = Bounds(x=(-0.30, 1.10), y=(-0.60, 0.60))
+
+
+@dataclass(frozen=True)
+class SettleResult:
+    """How a call to `World.settle` ended."""
+
+    settled: bool
+    time: float
+    """Simulated seconds spent in the call."""
+    max_speed: float
+    """Largest block speed (m/s, rotation counted at the cube's corner) at the end."""
+
+
+def yaw_of(quat_wxyz: np.ndarray) -> float:
+    """Heading of a body's x axis about world z (radians, in (-pi, pi])."""
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat_wxyz, dtype=float))
+    return float(np.arctan2(mat[3], mat[0]))
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a rotation by yaw about world z."""
+    return np.array([np.cos(yaw / 2.0), 0.0, 0.0, np.sin(yaw / 2.0)])
+
+
+class World:
+    """The scene's model and data, with the blocks indexed by id (`cube_h0`, ..., `cube_r5`)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:
+        self.model = model
+        self.data = data if data is not None else mujoco.MjData(model)
+        self._blocks: dict[str, _BlockIndex] = {}
+        for body in range(model.nbody):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or ""
+            owner = _PREFIXES.get(name[:6])
+            if owner is None or not name[6:].isdigit():
+                continue
+            jnt = int(model.body_jntadr[body])
+            if jnt < 0 or model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
+                raise SceneError(f"block {name!r} has no free joint")
+            self._blocks[name] = _BlockIndex(
+                body=body,
+                qpos=int(model.jnt_qposadr[jnt]),
+                qvel=int(model.jnt_dofadr[jnt]),
+                owner=owner,
+            )
+        for owner, site in SUPPLY_SITES.items():
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
+                raise SceneError(f"scene has no supply site {site!r} for the {owner}")
+        if not self._blocks:
+            raise SceneError("scene has no blocks named cube_h<i> / cube_r<i>")
+        self._home = {
+            b: (model.qpos0[i.qpos : i.qpos + 3].copy(), model.qpos0[i.qpos + 3 : i.qpos + 7])
+            for b, i in self._blocks.items()
+        }
+        self.rng = np.random.default_rng(0)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> World:
+        """Compile a scene file (default: assets/scene.xml) and reset it with seed 0."""
+        path = Path(path) if path is not None else SCENE_PATH
+        try:
+            model = mujoco.MjModel.from_xml_path(str(path))
+        except ValueError as exc:
+            raise SceneError(f"cannot load scene {path}: {exc}") from exc
+        world = cls(model)
+        world.reset(0)
+        return world
+
+    # --- blocks ---------------------------------------------------------------------------
+
+    def block_ids(self, owner: Owner | None = None) -> tuple[str, ...]:
+        """Every block id, human's first, in index order; or one owner's blocks."""
+        ids = sorted(self._blocks, key=lambda b: (b[5] != "h", int(b[6:])))
+        return tuple(b for b in ids if owner is None or self._blocks[b].owner == owner)
+
+    def owner(self, block_id: str) -> Owner:
+        """Whose block this is: `"human"` or `"robot"`."""
+        return self._index(block_id).owner
+
+    def body_id(self, block_id: str) -> int:
+        """The MuJoCo body id of a block."""
+        return self._index(block_id).body
+
+    def block_pose(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3) and orientation quaternion (w, x, y, z) of a block's centre."""
+        adr = self._index(block_id).qpos
+        return self.data.qpos[adr : adr + 3].copy(), self.data.qpos[adr + 3 : adr + 7].copy()
+
+    def block_velocity(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """Linear velocity (world frame) and angular velocity (block frame) of a block."""
+        adr = self._index(block_id).qvel
+        return self.data.qvel[adr : adr + 3].copy(), self.data.qvel[adr + 3 : adr + 6].copy()
+
+    def block_speed(self, block_id: str) -> float:
+        """Fastest point speed bound of a block: |v| + |w| * (half diagonal)."""
+        lin, ang = self.block_velocity(block_id)
+        half_diagonal = BLOCK_EDGE * np.sqrt(3.0) / 2.0
+        return float(np.linalg.norm(lin) + np.linalg.norm(ang) * half_diagonal)
+
+    def home_pose(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """A block's home pose in its supply row (as the scene file defines it)."""
+        self._index(block_id)
+        pos, quat = self._home[block_id]
+        return pos.copy(), np.array(quat)
+
+    def set_block_pose(
+        self, block_id: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None
+    ) -> None:
+        """Teleport a block (zero velocity), for setting up situations; not for play."""
+        index = self._index(block_id)
+        quat = np.array([1.0, 0.0, 0.0, 0.0]) if quat_wxyz is None else np.asarray(quat_wxyz)
+        self.data.qpos[index.qpos : index.qpos + 3] = pos
+        self.data.qpos[index.qpos + 3 : index.qpos + 7] = quat / np.linalg.norm(quat)
+        self.data.qvel[index.qvel : index.qvel + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def supply_site(self, owner: Owner) -> tuple[np.ndarray, np.ndarray]:
+        """Centre (3) and half sizes (3) of an owner's supply area (an axis-aligned box site)."""
+        site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, SUPPLY_SITES[owner])
+        return self.data.site_xpos[site].copy(), self.model.site_size[site].copy()
+
+    def on_supply(self, block_id: str) -> bool:
+        """Whether a block's centre lies over its own owner's supply area (any height)."""
+        centre, half = self.supply_site(self.owner(block_id))
+        pos, _ = self.block_pose(block_id)
+        return bool(np.all(np.abs(pos[:2] - centre[:2]) <= half[:2]))
+
+    # --- time -----------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Simulated time (seconds)."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """Physics timestep (seconds)."""
+        return float(self.model.opt.timestep)
+
+    def reset(self, seed: int = 0, *, jitter_m: float = 0.0, jitter_yaw_deg: float = 0.0) -> None:
+        """Reset the world: arm at its home keyframe (if any), every block at its home pose.
+
+        With jitter, each block's home x, y move by up to `jitter_m` and its yaw by up to
+        `jitter_yaw_deg`, drawn from `seed`; `self.rng` is re-seeded with it either way.
+        """
+        self.rng = np.random.default_rng(seed)
+        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        if key >= 0:
+            mujoco.mj_resetDataKeyframe(self.model, self.data, key)
+        else:
+            mujoco.mj_resetData(self.model, self.data)
+        for block_id in self.block_ids():
+            pos, quat = self.home_pose(block_id)
+            if jitter_m > 0.0:
+                pos[:2] += self.rng.uniform(-jitter_m, jitter_m, size=2)
+            if jitter_yaw_deg > 0.0:
+                yaw = np.deg2rad(self.rng.uniform(-jitter_yaw_deg, jitter_yaw_deg))
+                mujoco.mju_mulQuat(quat, yaw_quat(yaw), quat.copy())
+            index = self._blocks[block_id]
+            self.data.qpos[index.qpos : index.qpos + 3] = pos
+            self.data.qpos[index.qpos + 3 : index.qpos + 7] = quat
+        if key < 0:
+            self._hold_position_servos()
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by n timesteps."""
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    def settle(
+        self,
+        max_time: float = 3.0,
+        *,
+        speed_tol: float = 2e-3,
+        hold_time: float = 0.05,
+        block_ids: tuple[str, ...] | None = None,
+        raise_on_timeout: bool = False,
+    ) -> SettleResult:
+        """Step until every block (or the given ones) stays slower than `speed_tol` m/s.
+
+        The blocks must stay slow for `hold_time` seconds in a row. Returns how long it took;
+        with `raise_on_timeout`, raises `NotSettled` instead of returning `settled=False`.
+        """
+        ids = self.block_ids() if block_ids is None else block_ids
+        start = self.time
+        hold_steps = max(1, round(hold_time / self.timestep))
+        still = 0
+        speed = max(self.block_speed(b) for b in ids)
+        while True:
+            if speed <= speed_tol:
+                still += 1
+                if still >= hold_steps:
+                    return SettleResult(True, self.time - start, speed)
+            else:
+                still = 0
+            if self.time - start >= max_time:
+                if raise_on_timeout:
+                    raise NotSettled(f"blocks still move at {speed:.4f} m/s after {max_time} s")
+                return SettleResult(False, self.time - start, speed)
+            self.step()
+            speed = max(self.block_speed(b) for b in ids)
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _index(self, block_id: str) -> _BlockIndex:
+        try:
+            return self._blocks[block_id]
+        except KeyError:
+            raise UnknownBlock(f"no block {block_id!r}; blocks are {self.block_ids()}") from None
+
+    def _hold_position_servos(self) -> None:
+        """Set each joint position servo's target to its joint's current position."""
+        for act in range(self.model.nu):
+            is_joint = self.model.actuator_trntype[act] == mujoco.mjtTrn.mjTRN_JOINT
+            is_servo = self.model.actuator_biastype[act] == mujoco.mjtBias.mjBIAS_AFFINE
+            if is_joint and is_servo and self.model.actuator_biasprm[act, 1] != 0.0:
+                joint = self.model.actuator_trnid[act, 0]
+                self.data.ctrl[act] = self.data.qpos[self.model.jnt_qposadr[joint]]
+
+
+@dataclass(frozen=True)
+class _BlockIndex:
+    body: int
+    qpos: int
+    qvel: int
+    owner: Owner
