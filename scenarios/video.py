@@ -1,0 +1,201 @@
+"""Offscreen (EGL) rendering and H.264 MP4 video of an episode, with the robot's belief.
+
+``MUJOCO_GL`` must be set before mujoco is first imported; this module sets ``egl`` as a
+default if nothing chose a backend yet. Frames are 640×480 at 30 fps of simulated time; each
+frame carries a panel with the robot's belief over the goals and the last actions.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from collections.abc import Mapping, Sequence  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+from types import TracebackType  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+WIDTH, HEIGHT, FPS = 640, 480, 30
+
+
+class VideoError(RuntimeError):
+    """The video could not be rendered or written."""
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """What the frame says besides the scene."""
+
+    title: str = ""
+    belief: Mapping[str, float] = field(default_factory=dict)
+    true_goal: str | None = None
+    actions: Sequence[str] = ()
+    status: str = ""
+
+
+class Camera:
+    """An offscreen renderer for one named camera (or the free camera)."""
+
+    def __init__(
+        self,
+        model: Any,
+        camera: str | None = "front34",
+        width: int = WIDTH,
+        height: int = HEIGHT,
+        shadows: bool = False,
+    ) -> None:
+        import mujoco
+
+        self._mujoco = mujoco
+        if camera is not None and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            raise VideoError(f"the model has no camera named {camera!r}")
+        if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+            raise VideoError(
+                f"{width}x{height} exceeds the model's offscreen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+            )
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # noqa: BLE001 - GL backends raise many types
+            raise VideoError(
+                f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL')}; set "
+                f"MUJOCO_GL=egl before mujoco is first imported): {exc}"
+            ) from exc
+        self._camera = camera if camera is not None else -1
+        self._shadows = shadows
+
+    def render(self, data: Any) -> np.ndarray:
+        """An RGB uint8 frame (height, width, 3) of the current state."""
+        self._renderer.update_scene(data, camera=self._camera)
+        flags = self._renderer.scene.flags
+        flags[self._mujoco.mjtRndFlag.mjRND_SHADOW] = self._shadows
+        flags[self._mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self._renderer.close()
+
+
+def _font(size: int) -> Any:
+    from PIL import ImageFont
+
+    for name in ("DejaVuSans.ttf", "DejaVuSansMono.ttf"):
+        try:
+            return ImageFont.truetype(name, size)
+        except OSError:
+            continue
+    return ImageFont.load_default(size=size)
+
+
+def draw_overlay(frame: np.ndarray, overlay: Overlay) -> np.ndarray:
+    """The frame with a translucent panel: title, belief bars per goal, last actions."""
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(frame).convert("RGBA")
+    panel = Image.new("RGBA", image.size, (0, 0, 0, 0))
+    draw = ImageDraw.Draw(panel)
+    big, small = _font(18), _font(14)
+    goals = list(overlay.belief)
+    lines = list(overlay.actions)[-4:]
+    height = 40 + 24 * len(goals) + 18 * len(lines) + (18 if overlay.status else 0)
+    draw.rectangle([8, 8, 340, 8 + height], fill=(20, 20, 20, 170))
+    draw.text((16, 12), overlay.title, font=big, fill=(255, 255, 255, 255))
+    y = 40
+    for goal in goals:
+        p = float(overlay.belief[goal])
+        mark = " (true)" if goal == overlay.true_goal else ""
+        draw.text((16, y), f"b({goal})", font=small, fill=(230, 230, 230, 255))
+        draw.rectangle([70, y + 2, 230, y + 16], outline=(200, 200, 200, 255))
+        colour = (90, 200, 90, 255) if goal == overlay.true_goal else (220, 140, 60, 255)
+        draw.rectangle([70, y + 2, 70 + int(160 * p), y + 16], fill=colour)
+        draw.text((236, y), f"{p:.2f}{mark}", font=small, fill=(230, 230, 230, 255))
+        y += 24
+    for line in lines:
+        draw.text((16, y), line, font=small, fill=(210, 210, 255, 255))
+        y += 18
+    if overlay.status:
+        draw.text((16, y), overlay.status, font=small, fill=(255, 220, 120, 255))
+    return np.asarray(Image.alpha_composite(image, panel).convert("RGB"))
+
+
+class VideoWriter:
+    """Renders a frame whenever simulated time passes the next 1/fps tick; writes H.264."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        model: Any,
+        camera: str | None = "front34",
+        fps: int = FPS,
+        width: int = WIDTH,
+        height: int = HEIGHT,
+        shadows: bool = False,
+    ) -> None:
+        import imageio.v2 as imageio
+
+        if width % 16 or height % 16:
+            raise VideoError(f"H.264 wants sizes divisible by 16, got {width}x{height}")
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._camera = Camera(model, camera, width, height, shadows)
+        self._fps = fps
+        self._next_time: float | None = None
+        self._writer = imageio.get_writer(
+            str(self.path),
+            fps=fps,
+            codec="libx264",
+            quality=7,
+            pixelformat="yuv420p",
+            macro_block_size=16,
+        )
+        self.frames = 0
+        self.last_frame: np.ndarray | None = None
+        self.overlay = Overlay()
+        self._closed = False
+
+    def maybe_capture(self, data: Any) -> bool:
+        """Render and write a frame if simulated time reached the next tick."""
+        if self._next_time is not None and data.time + 1e-9 < self._next_time:
+            return False
+        self._next_time = (self._next_time or data.time) + 1.0 / self._fps
+        self.write(self._camera.render(data))
+        return True
+
+    def write(self, frame: np.ndarray, repeat: int = 1) -> None:
+        """Write one rendered frame (with the current overlay) ``repeat`` times."""
+        framed = draw_overlay(frame, self.overlay)
+        self.last_frame = frame
+        for _ in range(repeat):
+            self._writer.append_data(framed)
+            self.frames += 1
+
+    def hold(self, seconds: float) -> None:
+        """Repeat the last frame (with the current overlay) for a pause in the video."""
+        if self.last_frame is not None:
+            self.write(self.last_frame, repeat=max(1, round(seconds * self._fps)))
+
+    def close(self) -> None:
+        """Finish the MP4 and release the renderer (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.close()
+        finally:
+            self._camera.close()
+
+    def __enter__(self) -> VideoWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()

@@ -1,0 +1,70 @@
+"""A short offscreen render to H.264 MP4, read back: size, rate, frame count, overlay."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path  # noqa: E402
+
+import imageio.v2 as imageio  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from scenarios import video  # noqa: E402
+
+TINY = """
+<mujoco>
+  <worldbody>
+    <light pos="0 0 2"/>
+    <geom name="floor" type="plane" size="1 1 0.1" rgba="0.6 0.6 0.6 1"/>
+    <camera name="cam" pos="0.8 -0.8 0.6" xyaxes="1 1 0 -0.3 0.3 0.9"/>
+    <body name="box" pos="0 0 0.3"><freejoint/>
+      <geom type="box" size="0.05 0.05 0.05" rgba="0.9 0.1 0.1 1"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_short_render_is_h264_640x480_30fps(tmp_path: Path) -> None:
+    model = mujoco.MjModel.from_xml_string(TINY)
+    data = mujoco.MjData(model)
+    path = tmp_path / "short.mp4"
+    with video.VideoWriter(path, model, camera="cam") as writer:
+        writer.overlay = video.Overlay("PPBR", {"T": 0.25, "L": 0.75}, "T", ["robot: up"])
+        while data.time < 0.5:
+            mujoco.mj_step(model, data)
+            writer.maybe_capture(data)
+    assert writer.frames == 15  # 0.5 s of simulated time at 30 fps
+    reader = imageio.get_reader(path)
+    meta = reader.get_meta_data()
+    assert meta["codec"] == "h264"
+    assert meta["fps"] == pytest.approx(30.0)
+    assert tuple(meta["size"]) == (640, 480)
+    frames = [np.asarray(f) for f in reader]
+    assert len(frames) == 15
+    first, last = frames[0], frames[-1]
+    assert first.shape == (480, 640, 3)
+    # the box falls: the picture changes below the overlay panel
+    assert np.abs(first[200:].astype(int) - last[200:].astype(int)).mean() > 1.0
+    # the overlay panel is dark and the belief bar of the true goal is green
+    assert first[20:30, 320:330].mean() < 80
+    bar = first[42:56, 72:100].astype(int)
+    assert bar[..., 1].mean() > bar[..., 0].mean() + 50
+
+
+def test_overlay_draws_bars_proportional_to_belief() -> None:
+    blank = np.full((480, 640, 3), 255, dtype=np.uint8)
+    for p in (0.1, 0.5, 0.9):
+        framed = video.draw_overlay(blank, video.Overlay("x", {"T": p, "L": 1 - p}))
+        row = framed[49, 60:240].astype(int)  # through the middle of the first bar
+        orange = (row[:, 0] > 180) & (row[:, 1] < 170) & (row[:, 2] < 100)
+        assert int(orange.sum()) == pytest.approx(160 * p, abs=2)
+
+
+def test_missing_camera_is_a_clear_error() -> None:
+    model = mujoco.MjModel.from_xml_string(TINY)
+    with pytest.raises(video.VideoError, match="no camera named 'front34'"):
+        video.Camera(model, "front34")
