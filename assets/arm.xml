@@ -79,9 +79,9 @@
                     <geom type="cylinder" size="0.04 0.05" pos="0 0 0.057"/>
                     <!-- The flange is 0.107 along link7's z; the hand is turned -45 deg about
                          it, as on the Panda. -->
-                    <body name="hand" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834"
+                    <body name="gripper_base" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834"
                           childclass="hand" gravcomp="1">
-                      <geom name="palm" size="0.03 0.09 0.03" pos="0 0 0.03"/>
+                      <geom name="gripper_palm" size="0.03 0.09 0.03" pos="0 0 0.03"/>
                       <!-- Tool centre point: midway between the pads, z out of the gripper,
                            y along the squeeze direction. -->
                       <site name="tcp" pos="0 0 0.095" size="0.005" rgba="1 0 0 1" group="4"/>
@@ -90,14 +90,14 @@
                         <!-- At joint value q the pad's inner face is at y = q: the jaws open
                              to 8 cm for a 5 cm cube. -->
                         <geom name="finger_left" size="0.01 0.006 0.025" pos="0 0.009 0.025"/>
-                        <geom name="pad_left" class="pad" size="0.01 0.0015 0.014"
+                        <geom name="finger_left_pad" class="pad" size="0.01 0.0015 0.014"
                               pos="0 0.0015 0.035"/>
                       </body>
                       <body name="finger_right" pos="0 0 0.06" quat="0 0 0 1" childclass="finger"
                             gravcomp="1">
                         <joint name="finger_right"/>
                         <geom name="finger_right" size="0.01 0.006 0.025" pos="0 0.009 0.025"/>
-                        <geom name="pad_right" class="pad" size="0.01 0.0015 0.014"
+                        <geom name="finger_right_pad" class="pad" size="0.01 0.0015 0.014"
                               pos="0 0.0015 0.035"/>
                       </body>
                     </body>
