@@ -16,7 +16,7 @@ from ppbr.analysis import (
 )
 from ppbr.errors import BetaError
 from ppbr.game import AssistanceGame
-from ppbr.levels import h2_values, r3_posterior
+from ppbr.levels import r3_posterior
 from ppbr.paper_game import paper_game
 from ppbr.random_game import random_game
 
@@ -87,14 +87,9 @@ def test_proposition1_on_random_games() -> None:
                 assert limit[a, g] == 1.0
                 exact += 1
                 if game.prior[g] > 1e-3:
-                    assert finite[a, g] > 1 - 1e-3 or _h2_gap(game, g) < 1e-4
+                    assert finite[a, g] > 1 - 1e-3
                     approached += 1
     assert exact > 100 and approached > 50
-
-
-def _h2_gap(game: AssistanceGame, g: int) -> float:
-    row = np.sort(h2_values(game, math.inf, 1.0)[g])[::-1]
-    return float(row[0] - row[1]) if row.size > 1 else math.inf
 
 
 @pytest.mark.parametrize("beta_r", [0.1, 1.0, 5.0])
