@@ -164,18 +164,28 @@ def load(name_or_path: str, known_goals: Collection[str] | None = None) -> Scena
     return from_dict(raw, source=path.name, known_goals=known_goals)
 
 
-def library_goal_names() -> frozenset[str]:
-    """The goal names the block-world library knows."""
-    from ppbr.blocks import goals as library
+def _library_goal_size(goal: str) -> int | None:
+    """The goal's number of blocks from the block-world library, or None if unknown."""
+    from ppbr.blocks.errors import GoalError
+    from ppbr.blocks.library import goal as library_goal
 
-    return frozenset(library.goal_names())
+    try:
+        return len(library_goal(goal))
+    except GoalError:
+        return None
+
+
+def _library_names() -> str:
+    from ppbr.blocks.library import named_goals
+
+    return ", ".join(named_goals()) + ", or n<size>-<k>"
 
 
 def from_dict(
     raw: Mapping[str, Any],
     source: str = "<memory>",
     known_goals: Collection[str] | None = None,
-    goal_sizes: Callable[[str], int] | None = None,
+    goal_sizes: Callable[[str], int | None] | None = None,
 ) -> Scenario:
     """Validate a parsed TOML table; every error names the field.
 
@@ -224,12 +234,6 @@ def from_dict(
         robot_options=_table(raw.get("robot_options", {}), source, "robot_options"),
         source=source,
     )
-
-
-def _library_goal_size(goal: str) -> int:
-    from ppbr.blocks import goals as library
-
-    return len(library.goal(goal))
 
 
 def _required(raw: Mapping[str, Any], key: str, source: str) -> Any:
@@ -303,12 +307,12 @@ def _goal_list(value: Any, source: str, known: Collection[str] | None) -> tuple[
     goals = tuple(_string(g, source, "goals") for g in value)
     if len(set(goals)) != len(goals):
         raise ScenarioError(f"{source}: field 'goals': duplicate goal in {list(goals)}")
-    library = frozenset(known) if known is not None else library_goal_names()
     for goal in goals:
-        if goal not in library:
+        found = goal in known if known is not None else _library_goal_size(goal) is not None
+        if not found:
+            choices = ", ".join(sorted(known)) if known is not None else _library_names()
             raise ScenarioError(
-                f"{source}: field 'goals': unknown goal {goal!r}; the library has "
-                f"{', '.join(sorted(library))}"
+                f"{source}: field 'goals': unknown goal {goal!r}; the library has {choices}"
             )
     return goals
 

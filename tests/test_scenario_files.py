@@ -133,3 +133,11 @@ def test_corrigibility_is_the_papers_case() -> None:
     s = scenario.load("corrigibility")
     assert s.prior_dict() == {"T": 0.2, "L": 0.8}
     assert (s.true_goal, s.human, s.beta_h, s.convention) == ("T", "h2", math.inf, "paper")
+
+
+def test_library_validation_names_unknown_goal_and_mixed_sizes() -> None:
+    raw = _valid()
+    with pytest.raises(ScenarioError, match="unknown goal 'Q'"):
+        scenario.from_dict(raw | {"goals": ["T", "Q"]})
+    with pytest.raises(ScenarioError, match="same number of blocks"):
+        scenario.from_dict(raw | {"goals": ["T", "I3-lying"]})
