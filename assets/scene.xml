@@ -57,12 +57,14 @@
     </default>
     <default class="cube">
       <!--
-        A 5 cm, 0.1 kg cube. condim 4 adds torsional friction so a cube set down on another
-        one does not spin; solref 0.005 stiffens the contact (default 0.02 lets a stack of
-        three sink ~0.4 mm) while staying above 2 timesteps; margin 0 keeps neighbours that
-        touch face to face free of forces.
+        A 0.1 kg cube on the 5 cm lattice. Its box is 49.8 mm: with exactly 50 mm, a cube
+        lowered into the cell beside another one touches it at zero distance and pushed it
+        by 1.4-9.6 mm and up to 10 degrees (measured, seed 0 of tests/test_hand.py); with a
+        0.2 mm clearance neighbours move less than 0.05 mm, and a stack of three stands
+        only 0.4 mm lower than the lattice. condim 4 adds torsional friction so a cube set
+        on another does not spin; solref 0.005 (above 2 timesteps) stiffens the contact.
       -->
-      <geom type="box" size="0.025 0.025 0.025" mass="0.1" condim="4"
+      <geom type="box" size="0.0249 0.0249 0.0249" mass="0.1" condim="4"
             friction="1 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"
             contype="1" conaffinity="1"/>
       <joint type="free" damping="0.0005"/>

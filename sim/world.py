@@ -17,7 +17,7 @@ SCENE_PATH = Path(__file__).resolve().parents[1] / "assets" / "scene.xml"
 TABLE_Z = 0.0
 """Height of the table's top surface (world frame, metres)."""
 BLOCK_EDGE = 0.05
-"""Edge of every cube (metres)."""
+"""Lattice pitch and nominal cube edge (metres); the cubes' boxes are 0.2 mm smaller."""
 N_BLOCKS_PER_OWNER = 6
 SUPPLY_SITES: dict[Owner, str] = {"human": "supply_human", "robot": "supply_robot"}
 _PREFIXES: dict[str, Owner] = {"cube_h": "human", "cube_r": "robot"}
@@ -85,6 +85,7 @@ class World:
                 qpos=int(model.jnt_qposadr[jnt]),
                 qvel=int(model.jnt_dofadr[jnt]),
                 owner=owner,
+                edge=_cube_edge(model, body, name),
             )
         for owner, site in SUPPLY_SITES.items():
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
@@ -95,6 +96,8 @@ class World:
             b: (model.qpos0[i.qpos : i.qpos + 3].copy(), model.qpos0[i.qpos + 3 : i.qpos + 7])
             for b, i in self._blocks.items()
         }
+        self._all_dofs = np.array([i.qvel for i in self._blocks.values()], dtype=int)
+        self._all_radii = np.array([i.edge for i in self._blocks.values()]) * np.sqrt(3.0) / 2.0
         self.rng = np.random.default_rng(0)
 
     @classmethod
@@ -124,6 +127,10 @@ class World:
         """The MuJoCo body id of a block."""
         return self._index(block_id).body
 
+    def block_edge(self, block_id: str) -> float:
+        """Edge length of a block's cube (from its box geom; the scene's cubes are 0.05 m)."""
+        return self._index(block_id).edge
+
     def block_pose(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
         """World position (3) and orientation quaternion (w, x, y, z) of a block's centre."""
         adr = self._index(block_id).qpos
@@ -135,10 +142,24 @@ class World:
         return self.data.qvel[adr : adr + 3].copy(), self.data.qvel[adr + 3 : adr + 6].copy()
 
     def block_speed(self, block_id: str) -> float:
-        """Fastest point speed bound of a block: |v| + |w| * (half diagonal)."""
+        """Bound on the speed of a block's fastest point: |v| + |w| * (half diagonal)."""
         lin, ang = self.block_velocity(block_id)
-        half_diagonal = BLOCK_EDGE * np.sqrt(3.0) / 2.0
+        half_diagonal = self.block_edge(block_id) * np.sqrt(3.0) / 2.0
         return float(np.linalg.norm(lin) + np.linalg.norm(ang) * half_diagonal)
+
+    def max_block_speed(self, block_ids: tuple[str, ...] | None = None) -> float:
+        """The largest `block_speed` over some blocks (default: all), computed in one go."""
+        if block_ids is None:
+            dofs, radii = self._all_dofs, self._all_radii
+        else:
+            dofs = np.array([self._index(b).qvel for b in block_ids], dtype=int)
+            radii = np.array([self._index(b).edge for b in block_ids]) * np.sqrt(3.0) / 2.0
+        if dofs.size == 0:
+            return 0.0
+        qvel = self.data.qvel
+        lin = np.sqrt(sum(qvel[dofs + k] ** 2 for k in range(3)))
+        ang = np.sqrt(sum(qvel[dofs + k] ** 2 for k in range(3, 6)))
+        return float(np.max(lin + ang * radii))
 
     def home_pose(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
         """A block's home pose in its supply row (as the scene file defines it)."""
@@ -224,11 +245,10 @@ class World:
         The blocks must stay slow for `hold_time` seconds in a row. Returns how long it took;
         with `raise_on_timeout`, raises `NotSettled` instead of returning `settled=False`.
         """
-        ids = self.block_ids() if block_ids is None else block_ids
         start = self.time
         hold_steps = max(1, round(hold_time / self.timestep))
         still = 0
-        speed = max(self.block_speed(b) for b in ids)
+        speed = self.max_block_speed(block_ids)
         while True:
             if speed <= speed_tol:
                 still += 1
@@ -241,7 +261,7 @@ class World:
                     raise NotSettled(f"blocks still move at {speed:.4f} m/s after {max_time} s")
                 return SettleResult(False, self.time - start, speed)
             self.step()
-            speed = max(self.block_speed(b) for b in ids)
+            speed = self.max_block_speed(block_ids)
 
     # --- internals ------------------------------------------------------------------------
 
@@ -267,3 +287,19 @@ class _BlockIndex:
     qpos: int
     qvel: int
     owner: Owner
+    edge: float
+
+
+def _cube_edge(model: mujoco.MjModel, body: int, name: str) -> float:
+    """Edge of the cube geom that shares the block body's name."""
+    geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+    if (
+        geom < 0
+        or model.geom_bodyid[geom] != body
+        or model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_BOX
+    ):
+        raise SceneError(f"block {name!r} has no box geom of the same name")
+    size = model.geom_size[geom]
+    if not np.allclose(size, size[0]):
+        raise SceneError(f"block {name!r} is not a cube: half sizes {size}")
+    return float(2.0 * size[0])

@@ -1,0 +1,258 @@
+"""The simulated human's hand: a kinematic (mocap) hand that carries its cubes by a weld.
+
+It takes a cube from the human's supply, lifts it, carries it above the target, lowers it
+until the cube hangs just above its resting pose, corrects for the weld's sag, lets go, and
+lets the cube settle under physics. The hand itself never touches anything.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ppbr.blocks import Cell
+from sim.errors import HandError, PlacementFailed
+from sim.perception import LatticeFrame, fold_quarter, upright
+from sim.world import World, yaw_quat
+
+HAND_BODY = "hand"
+GRIP_PREFIX = "hand_grip_"
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """How the hand moves; the defaults were tuned on the scene (see tests/test_hand.py)."""
+
+    speed: float = 0.5
+    """Average speed along a straight segment (m/s)."""
+    yaw_rate: float = 3.0
+    """Average turning rate (rad/s)."""
+    clearance: float = 0.04
+    """Height of a carried cube's bottom above the highest block it passes (m)."""
+    grip_height: float = 0.03
+    """Height of the hand above the top face of the cube it holds (m)."""
+    release_gap: float = 0.001
+    """Height of the cube's bottom above its resting place when the hand lets go (m)."""
+    dwell: float = 0.12
+    """Time the hand holds still before taking or letting go (s), for the weld to converge."""
+    corrections: int = 2
+    """Pre-release corrections of the hand from the held cube's measured pose."""
+    settle_time: float = 2.0
+    """Longest wait for the blocks to come to rest after letting go (s)."""
+    max_error: float = 0.01
+    """A placement further than this from its target (m) raises `PlacementFailed`."""
+    park: tuple[float, float, float] = (0.5, 0.45, 0.25)
+    """Where the hand waits between moves (above the human's supply)."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a cube came to rest after the hand let go of it."""
+
+    block_id: str
+    target_pos: np.ndarray
+    target_yaw: float
+    pos: np.ndarray
+    yaw: float
+    position_error: float
+    """Distance between the resting centre and the target (m)."""
+    yaw_error_deg: float
+    """Yaw difference modulo 90° (degrees, absolute)."""
+    settled: bool
+
+
+class Hand:
+    """The human's hand in one world: place its cubes at poses or at lattice cells."""
+
+    def __init__(self, world: World, config: HandConfig | None = None) -> None:
+        self.world = world
+        self.config = config or HandConfig()
+        model = world.model
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HAND_BODY)
+        if body < 0 or model.body_mocapid[body] < 0:
+            raise HandError(f"scene has no mocap body {HAND_BODY!r}")
+        self._mocap = int(model.body_mocapid[body])
+        self._welds: dict[str, int] = {}
+        for block_id in world.block_ids("human"):
+            name = GRIP_PREFIX + block_id.removeprefix("cube_")
+            eq = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, name)
+            if eq < 0:
+                raise HandError(f"scene has no weld {name!r} for {block_id}")
+            self._welds[block_id] = eq
+
+    # --- queries --------------------------------------------------------------------------
+
+    @property
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The hand's mocap position and quaternion (w, x, y, z)."""
+        data = self.world.data
+        return data.mocap_pos[self._mocap].copy(), data.mocap_quat[self._mocap].copy()
+
+    def held(self) -> str | None:
+        """The cube the hand holds now, if any."""
+        active = [b for b, eq in self._welds.items() if self.world.data.eq_active[eq]]
+        return active[0] if active else None
+
+    def next_block(self) -> str:
+        """The first human cube still on the human's supply area."""
+        for block_id in self.world.block_ids("human"):
+            if self.world.on_supply(block_id):
+                return block_id
+        raise HandError("the human's supply is empty")
+
+    # --- actions --------------------------------------------------------------------------
+
+    def place_cell(self, frame: LatticeFrame, cell: Cell, block_id: str | None = None) -> Placement:
+        """Place a cube (default: the next one from the supply) at a cell of a lattice."""
+        pos, yaw = frame.cell_to_world(cell)
+        return self.place(block_id or self.next_block(), pos, yaw)
+
+    def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> Placement:
+        """Carry a human cube to rest with its centre at `target_pos`, turned by `target_yaw`.
+
+        Raises `HandError` for a block that is not the human's or is already held, and
+        `PlacementFailed` when the cube comes to rest more than `config.max_error` away.
+        """
+        world, cfg = self.world, self.config
+        if block_id not in self._welds:
+            raise HandError(f"{block_id!r} is not one of the human's cubes {tuple(self._welds)}")
+        if self.held() is not None:
+            raise HandError(f"the hand already holds {self.held()}")
+        target_pos = np.asarray(target_pos, dtype=float)
+        edge = world.block_edge(block_id)
+
+        start, start_quat = world.block_pose(block_id)
+        _, start_yaw = upright(start_quat)
+        # Turn the cube the short way: a cube's yaw only matters modulo 90°.
+        turn = fold_quarter(target_yaw - start_yaw)
+        travel_z = self._travel_height(block_id, target_pos, edge)
+
+        grasp = start + np.array([0.0, 0.0, edge / 2.0 + cfg.grip_height])
+        self._move_to(np.array([grasp[0], grasp[1], travel_z + edge / 2.0 + cfg.grip_height]))
+        self._move_to(grasp, start_yaw)
+        self._hold_still(cfg.dwell)
+        self._grip(block_id)
+
+        offset = np.array([0.0, 0.0, edge / 2.0 + cfg.grip_height])
+        self._move_to(np.array([start[0], start[1], travel_z]) + offset)
+        self._move_to(np.array([target_pos[0], target_pos[1], travel_z]) + offset, start_yaw + turn)
+        release = target_pos + np.array([0.0, 0.0, cfg.release_gap])
+        self._carry_to(block_id, release, start_yaw + turn)
+        self._hold_still(cfg.dwell)
+        for _ in range(cfg.corrections):
+            self._correct(block_id, release, start_yaw + turn)
+            self._hold_still(cfg.dwell)
+        self._release(block_id)
+
+        settled = world.settle(cfg.settle_time).settled
+        self._move_to(self.pose[0] + np.array([0.0, 0.0, 0.05]))
+        self._move_to(np.asarray(cfg.park, dtype=float), 0.0)
+        return self._result(block_id, target_pos, target_yaw, settled)
+
+    # --- internals ------------------------------------------------------------------------
+
+    def _travel_height(self, block_id: str, target: np.ndarray, edge: float) -> float:
+        """z of a carried cube's centre that clears every other block and the target."""
+        tops = [
+            self.world.block_pose(b)[0][2] + edge for b in self.world.block_ids() if b != block_id
+        ]
+        highest = max([*tops, target[2] + edge / 2.0, self.world.block_pose(block_id)[0][2]])
+        return highest + self.config.clearance + edge / 2.0
+
+    def _segment(self, goal: np.ndarray, yaw: float | None) -> Iterator[tuple[np.ndarray, float]]:
+        """Hand poses along a minimum-jerk straight line (position and yaw), one per step."""
+        cfg, dt = self.config, self.world.timestep
+        pos0, quat0 = self.pose
+        yaw0 = float(np.arctan2(2 * quat0[0] * quat0[3], 1 - 2 * quat0[3] ** 2))
+        yaw1 = yaw0 if yaw is None else yaw
+        duration = max(
+            np.linalg.norm(goal - pos0) / cfg.speed, abs(yaw1 - yaw0) / cfg.yaw_rate, 2 * dt
+        )
+        n = max(1, int(np.ceil(duration / dt)))
+        for k in range(1, n + 1):
+            s = k / n
+            blend = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+            yield pos0 + blend * (goal - pos0), yaw0 + blend * (yaw1 - yaw0)
+
+    def _set_pose(self, pos: np.ndarray, yaw: float) -> None:
+        data = self.world.data
+        data.mocap_pos[self._mocap] = pos
+        data.mocap_quat[self._mocap] = yaw_quat(yaw)
+
+    def _move_to(self, goal: np.ndarray, yaw: float | None = None) -> None:
+        for pos, heading in self._segment(goal, yaw):
+            self._set_pose(pos, heading)
+            self.world.step()
+
+    def _hold_still(self, duration: float) -> None:
+        self.world.step(max(1, round(duration / self.world.timestep)))
+
+    def _grip(self, block_id: str) -> None:
+        """Weld the cube to the hand in the relative pose they have now."""
+        world, eq = self.world, self._welds[block_id]
+        hand_pos, hand_quat = self.pose
+        cube_pos, cube_quat = world.block_pose(block_id)
+        inverse = np.empty(4)
+        mujoco.mju_negQuat(inverse, hand_quat)
+        rel_pos = np.empty(3)
+        mujoco.mju_rotVecQuat(rel_pos, cube_pos - hand_pos, inverse)
+        rel_quat = np.empty(4)
+        mujoco.mju_mulQuat(rel_quat, inverse, cube_quat)
+        # eq_data of a weld: anchor on body2 (3), relpose pos in body1 (3) and quat (4),
+        # torquescale (1), and a flag that tells mj_setConst to recompute relpose (0: do not).
+        world.model.eq_data[eq, 0:3] = 0.0
+        world.model.eq_data[eq, 3:6] = rel_pos
+        world.model.eq_data[eq, 6:10] = rel_quat
+        world.model.eq_data[eq, 11] = 0.0
+        world.data.eq_active[eq] = 1
+
+    def _release(self, block_id: str) -> None:
+        self.world.data.eq_active[self._welds[block_id]] = 0
+
+    def _hand_for(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> tuple:
+        """The hand pose that puts the held cube's centre at `cube_pos` with `cube_yaw`."""
+        eq = self._welds[block_id]
+        rel_pos = self.world.model.eq_data[eq, 3:6]
+        rel_quat = self.world.model.eq_data[eq, 6:10]
+        _, rel_yaw = upright(rel_quat)
+        hand_yaw = cube_yaw - rel_yaw
+        offset = np.empty(3)
+        mujoco.mju_rotVecQuat(offset, rel_pos, yaw_quat(hand_yaw))
+        return cube_pos - offset, hand_yaw
+
+    def _carry_to(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> None:
+        hand_pos, hand_yaw = self._hand_for(block_id, cube_pos, cube_yaw)
+        self._move_to(hand_pos, hand_yaw)
+
+    def _correct(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> None:
+        """Shift the hand by the held cube's measured error (the weld is soft: it sags)."""
+        pos, quat = self.world.block_pose(block_id)
+        _, yaw = upright(quat)
+        hand_pos, hand_quat = self.pose
+        hand_yaw = float(np.arctan2(2 * hand_quat[0] * hand_quat[3], 1 - 2 * hand_quat[3] ** 2))
+        self._move_to(hand_pos + (cube_pos - pos), hand_yaw + fold_quarter(cube_yaw - yaw))
+
+    def _result(
+        self, block_id: str, target_pos: np.ndarray, target_yaw: float, settled: bool
+    ) -> Placement:
+        pos, quat = self.world.block_pose(block_id)
+        _, yaw = upright(quat)
+        error = float(np.linalg.norm(pos - target_pos))
+        placement = Placement(
+            block_id=block_id,
+            target_pos=target_pos,
+            target_yaw=target_yaw,
+            pos=pos,
+            yaw=yaw,
+            position_error=error,
+            yaw_error_deg=abs(float(np.degrees(fold_quarter(yaw - target_yaw)))),
+            settled=settled,
+        )
+        if error > self.config.max_error:
+            raise PlacementFailed(
+                f"{block_id} came to rest {error * 1000:.1f} mm from its target {target_pos}"
+            )
+        return placement
