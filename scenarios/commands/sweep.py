@@ -1,0 +1,293 @@
+"""`ppbr-sim sweep`: success rates over the cross product of goal sets, true goals, priors,
+human models and robot models; `--symbolic` on the block world, `--physical` in MuJoCo
+(`scenarios.physical_sweep.run(args)`, same namespace). With `--out DIR` the symbolic sweep
+writes DIR/sweep.csv and DIR/sweep.png (success vs prior, one panel per true goal and human).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ppbr.blocks import BlocksError, goal_set
+from ppbr.blocks.library import parse_state
+from ppbr.errors import PPBRError
+from scenarios.commands.analyze import parse_gamma, split_names
+from scenarios.commands.posterior import parse_beta
+from scenarios.policies import HUMANS, ROBOTS, PolicyError
+
+DEFAULT_PRIORS = (
+    "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser(
+        "sweep",
+        help="success rates of robot models over priors, true goals and human models",
+        description=(
+            "Run whole episodes over the cross product (goal set, true goal, prior, human, "
+            "robot) and print success rates and the cross-play table. --symbolic uses the "
+            "block world alone; --physical runs the MuJoCo episodes."
+        ),
+    )
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--symbolic", action="store_true", help="symbolic episodes (default)")
+    mode.add_argument("--physical", action="store_true", help="physical (MuJoCo) episodes")
+    parser.add_argument(
+        "--goals", default="T,L", help="goal set(s): names by ',', sets by ';' (T,L)"
+    )
+    parser.add_argument(
+        "--true-goals", default=None, help="true goals to run (default: every goal of a set)"
+    )
+    parser.add_argument(
+        "--priors", default=DEFAULT_PRIORS, help="priors of the first goal of a set, by ','"
+    )
+    parser.add_argument("--humans", default="h2,h0", help=f"human models from {HUMANS}")
+    parser.add_argument("--robots", default="ioc,ppbr", help=f"robot models from {ROBOTS}")
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per cell (20)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed (0)")
+    parser.add_argument(
+        "--state", default="empty", help="start state: empty, one, up, side or cells (empty)"
+    )
+    parser.add_argument("--beta-h", default="inf", help="β^H of both players, or inf (inf)")
+    parser.add_argument("--beta-r", default="1", help="β^R inside the models (1)")
+    parser.add_argument("--convention", default="paper", help="'paper' or 'consistent'")
+    parser.add_argument("--gamma", default="1", help="discount γ per round (1)")
+    parser.add_argument("--out", default=None, help="write sweep.csv and sweep.png here")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
+    parser.set_defaults(func=_run)
+
+
+def _cli_error(message: str) -> Exception:
+    from scenarios.cli import CliError
+
+    return CliError(message)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """The validated sweep options (also usable by the physical sweep)."""
+
+    goal_sets: tuple[tuple[str, ...], ...]
+    true_goals: tuple[str, ...] | None
+    priors: tuple[float, ...]
+    humans: tuple[str, ...]
+    robots: tuple[str, ...]
+    episodes: int
+    seed: int
+    workers: int
+    start: tuple
+    model: dict[str, Any]
+
+
+def parse_spec(args: argparse.Namespace) -> SweepSpec:
+    """Validate the namespace (CliError naming the first bad value)."""
+    try:
+        sets = tuple(goal_set(split_names(t, "--goals"))[0] for t in args.goals.split(";"))
+        start = parse_state(args.state)
+    except (BlocksError, PPBRError) as exc:
+        raise _cli_error(str(exc)) from exc
+    for names in sets:
+        if len(names) < 2:
+            raise _cli_error(f"--goals: a goal set needs at least two goals, got {list(names)}")
+        if len(start) >= len(goal_set(names)[1][0]):
+            raise _cli_error(f"--state {args.state!r} is already as large as the goals")
+    truths = (
+        None if args.true_goals is None else tuple(split_names(args.true_goals, "--true-goals"))
+    )
+    for t in truths or ():
+        if not any(t in s for s in sets):
+            raise _cli_error(f"--true-goals: {t!r} is in no goal set")
+    priors = []
+    for text in split_names(args.priors, "--priors"):
+        try:
+            p = float(text)
+        except ValueError:
+            raise _cli_error(f"--priors: {text!r} is not a number") from None
+        if not 0.0 <= p <= 1.0 or math.isnan(p):
+            raise _cli_error(f"--priors: {text!r} is not a probability in [0, 1]")
+        priors.append(p)
+    humans = tuple(split_names(args.humans, "--humans"))
+    robots = tuple(split_names(args.robots, "--robots"))
+    for h in humans:
+        if h not in HUMANS:
+            raise _cli_error(f"--humans: unknown human model {h!r}; choose from {HUMANS}")
+        if h == "scripted":
+            raise _cli_error("--humans: 'scripted' needs a script; sweep h2, h0 or noisy")
+    for r in robots:
+        if r not in ROBOTS:
+            raise _cli_error(f"--robots: unknown robot model {r!r}; choose from {ROBOTS}")
+    if args.episodes < 1:
+        raise _cli_error(f"--episodes must be at least 1, got {args.episodes}")
+    if args.workers < 1:
+        raise _cli_error(f"--workers must be at least 1, got {args.workers}")
+    if args.convention not in ("paper", "consistent"):
+        raise _cli_error(f"--convention must be 'paper' or 'consistent', got {args.convention!r}")
+    model = {
+        "beta_h": parse_beta(args.beta_h, "--beta-h"),
+        "beta_r": parse_beta(args.beta_r, "--beta-r"),
+        "convention": args.convention,
+        "gamma": parse_gamma(args.gamma),
+    }
+    return SweepSpec(
+        sets,
+        truths,
+        tuple(priors),
+        humans,
+        robots,
+        args.episodes,
+        args.seed,
+        args.workers,
+        start,
+        model,
+    )
+
+
+def symbolic_sweep(spec: SweepSpec) -> dict[str, Any]:
+    """Rows of success rates and the cross-play table (mean over priors and true goals)."""
+    from scenarios.symbolic import cells, sweep
+
+    cell_list = cells(
+        spec.goal_sets,
+        spec.priors,
+        spec.humans,
+        spec.robots,
+        spec.episodes,
+        spec.seed,
+        spec.true_goals,
+        spec.start,
+        spec.model,
+    )
+    try:
+        rows = sweep(cell_list, spec.workers)
+    except (PolicyError, BlocksError, PPBRError) as exc:
+        raise _cli_error(str(exc)) from exc
+    return {"rows": rows, "cross_play": cross_play(rows)}
+
+
+def cross_play(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """{human: {robot: mean success rate}} over every goal set, true goal and prior."""
+    table: dict[str, dict[str, list[float]]] = {}
+    for row in rows:
+        table.setdefault(row["human"], {}).setdefault(row["robot"], []).append(row["success_rate"])
+    return {h: {r: sum(v) / len(v) for r, v in by.items()} for h, by in table.items()}
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.physical:
+        try:
+            module = importlib.import_module("scenarios.physical_sweep")
+        except ModuleNotFoundError as exc:
+            if exc.name == "scenarios.physical_sweep":
+                raise _cli_error("the physical sweep is not available (not built yet)") from exc
+            raise
+        result = module.run(args)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        return 0
+    spec = parse_spec(args)
+    result = symbolic_sweep(spec)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_csv(result["rows"], out / "sweep.csv")
+        plot(result["rows"], spec, out / "sweep.png")
+        result["files"] = [str(out / "sweep.csv"), str(out / "sweep.png")]
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print_tables(result, spec)
+    return 0
+
+
+def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
+    """One line per cell."""
+    keys = ["goals", "true_goal", "prior", "human", "robot", "episodes", "success_rate"]
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow([*keys, "abstained"])
+        for row in rows:
+            writer.writerow(
+                [";".join(row["goals"])] + [row[k] for k in keys[1:]] + [row["abstained"]]
+            )
+
+
+def print_tables(result: dict[str, Any], spec: SweepSpec) -> None:
+    """Success rate per prior for each (goal set, true goal, human, robot), then cross-play."""
+    rows = result["rows"]
+    priors = spec.priors
+    print(f"success rate over {spec.episodes} episodes per cell (prior = b(first goal))")
+    print(
+        f"{'goals':<12}{'true':<8}{'human':<7}{'robot':<11}" + "".join(f"{p:>6.2f}" for p in priors)
+    )
+    groups: dict[tuple, dict[float, float]] = {}
+    for row in rows:
+        key = (",".join(row["goals"]), row["true_goal"], row["human"], row["robot"])
+        groups.setdefault(key, {})[row["prior"]] = row["success_rate"]
+    for (goals, truth, human, robot), by_prior in groups.items():
+        rates = "".join(f"{by_prior[p]:>6.2f}" for p in priors)
+        print(f"{goals:<12}{truth:<8}{human:<7}{robot:<11}{rates}")
+    print("\ncross-play: mean success over goal sets, true goals and priors")
+    robots = list(spec.robots)
+    print(f"{'human':<8}" + "".join(f"{r:>12}" for r in robots))
+    for human, by in result["cross_play"].items():
+        print(f"{human:<8}" + "".join(f"{by[r]:>12.3f}" for r in robots))
+
+
+def plot(rows: list[dict[str, Any]], spec: SweepSpec, path: Path) -> None:
+    """Success vs prior: one panel per (goal set, true goal) and human, one line per robot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = list(dict.fromkeys((",".join(r["goals"]), r["true_goal"]) for r in rows))
+    fig, axes = plt.subplots(
+        len(spec.humans),
+        len(panels),
+        figsize=(4.2 * len(panels), 3.2 * len(spec.humans)),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+    )
+    for i, human in enumerate(spec.humans):
+        for j, (goals, truth) in enumerate(panels):
+            ax = axes[i][j]
+            for robot in spec.robots:
+                pts = sorted(
+                    (r["prior"], r["success_rate"])
+                    for r in rows
+                    if r["human"] == human
+                    and r["robot"] == robot
+                    and ",".join(r["goals"]) == goals
+                    and r["true_goal"] == truth
+                )
+                ax.plot([p for p, _ in pts], [s for _, s in pts], marker="o", ms=3, label=robot)
+            ax.axvline(1 / 3, color="grey", ls=":", lw=1)
+            ax.axvline(2 / 3, color="grey", ls=":", lw=1)
+            first = goals.split(",")[0]
+            ax.set_title(f"goals {goals}, true {truth}, human {human}", fontsize=9)
+            ax.set_ylim(-0.05, 1.05)
+            if i == len(spec.humans) - 1:
+                ax.set_xlabel(f"prior b({first})")
+            if j == 0:
+                ax.set_ylabel("success rate")
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8, loc="lower right")
+    m = spec.model
+    fig.suptitle(
+        f"symbolic sweep, {spec.episodes} episodes per point; beta_h={m['beta_h']}, "
+        f"beta_r={m['beta_r']}, convention {m['convention']}; dotted: b = 1/3, 2/3",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
