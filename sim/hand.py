@@ -7,7 +7,6 @@ lets the cube settle under physics. The hand itself never touches anything.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import mujoco
@@ -16,7 +15,7 @@ import numpy as np
 from ppbr.blocks import Cell
 from sim.errors import HandError, PlacementFailed
 from sim.perception import LatticeFrame, fold_quarter, upright
-from sim.world import World, yaw_quat
+from sim.world import SettleResult, World, yaw_quat
 
 HAND_BODY = "hand"
 GRIP_PREFIX = "hand_grip_"
@@ -113,44 +112,61 @@ class Hand:
     def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> Placement:
         """Carry a human cube to rest with its centre at `target_pos`, turned by `target_yaw`.
 
-        Raises `HandError` for a block that is not the human's or is already held, and
-        `PlacementFailed` when the cube comes to rest more than `config.max_error` away.
+        The hand lets go with the cube `config.release_gap` above its target and waits for
+        the blocks to settle. Raises `HandError` for a block that is not the human's or when
+        the hand holds another one, and `PlacementFailed` when the cube comes to rest more
+        than `config.max_error` from its target.
+        """
+        target_pos = np.asarray(target_pos, dtype=float)
+        release = target_pos + np.array([0.0, 0.0, self.config.release_gap])
+        self.carry(block_id, release, target_yaw)
+        settled = self.release().settled
+        return self._result(block_id, target_pos, target_yaw, settled)
+
+    def carry(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> None:
+        """Take a human cube (unless held already) and hold it still at a pose, in the air.
+
+        The cube turns the short way: its yaw only matters modulo 90°. Before returning, the
+        hand corrects its own pose from the cube's measured one (the weld is soft and sags).
         """
         world, cfg = self.world, self.config
         if block_id not in self._welds:
             raise HandError(f"{block_id!r} is not one of the human's cubes {tuple(self._welds)}")
-        if self.held() is not None:
-            raise HandError(f"the hand already holds {self.held()}")
-        target_pos = np.asarray(target_pos, dtype=float)
+        held = self.held()
+        if held is not None and held != block_id:
+            raise HandError(f"the hand already holds {held}")
+        cube_pos = np.asarray(cube_pos, dtype=float)
         edge = world.block_edge(block_id)
-
         start, start_quat = world.block_pose(block_id)
         _, start_yaw = upright(start_quat)
-        # Turn the cube the short way: a cube's yaw only matters modulo 90°.
-        turn = fold_quarter(target_yaw - start_yaw)
-        travel_z = self._travel_height(block_id, target_pos, edge)
+        yaw = start_yaw + fold_quarter(cube_yaw - start_yaw)
+        travel_z = self._travel_height(block_id, cube_pos, edge)
+        above = np.array([0.0, 0.0, edge / 2.0 + cfg.grip_height])
 
-        grasp = start + np.array([0.0, 0.0, edge / 2.0 + cfg.grip_height])
-        self._move_to(np.array([grasp[0], grasp[1], travel_z + edge / 2.0 + cfg.grip_height]))
-        self._move_to(grasp, start_yaw)
-        self._hold_still(cfg.dwell)
-        self._grip(block_id)
-
-        offset = np.array([0.0, 0.0, edge / 2.0 + cfg.grip_height])
-        self._move_to(np.array([start[0], start[1], travel_z]) + offset)
-        self._move_to(np.array([target_pos[0], target_pos[1], travel_z]) + offset, start_yaw + turn)
-        release = target_pos + np.array([0.0, 0.0, cfg.release_gap])
-        self._carry_to(block_id, release, start_yaw + turn)
+        if held is None:
+            grasp = start + above
+            self._move_to(np.array([grasp[0], grasp[1], travel_z]) + above)
+            self._move_to(grasp, start_yaw)
+            self._hold_still(cfg.dwell)
+            self._grip(block_id)
+        self._carry_to(block_id, np.array([start[0], start[1], travel_z]), start_yaw)
+        self._carry_to(block_id, np.array([cube_pos[0], cube_pos[1], travel_z]), yaw)
+        self._carry_to(block_id, cube_pos, yaw)
         self._hold_still(cfg.dwell)
         for _ in range(cfg.corrections):
-            self._correct(block_id, release, start_yaw + turn)
+            self._correct(block_id, cube_pos, yaw)
             self._hold_still(cfg.dwell)
-        self._release(block_id)
 
-        settled = world.settle(cfg.settle_time).settled
+    def release(self) -> SettleResult:
+        """Let go of the held cube, wait for the blocks to settle, and go back to the park."""
+        held = self.held()
+        if held is None:
+            raise HandError("the hand holds no cube")
+        self.world.data.eq_active[self._welds[held]] = 0
+        result = self.world.settle(self.config.settle_time)
         self._move_to(self.pose[0] + np.array([0.0, 0.0, 0.05]))
-        self._move_to(np.asarray(cfg.park, dtype=float), 0.0)
-        return self._result(block_id, target_pos, target_yaw, settled)
+        self._move_to(np.asarray(self.config.park, dtype=float), 0.0)
+        return result
 
     # --- internals ------------------------------------------------------------------------
 
@@ -162,29 +178,29 @@ class Hand:
         highest = max([*tops, target[2] + edge / 2.0, self.world.block_pose(block_id)[0][2]])
         return highest + self.config.clearance + edge / 2.0
 
-    def _segment(self, goal: np.ndarray, yaw: float | None) -> Iterator[tuple[np.ndarray, float]]:
-        """Hand poses along a minimum-jerk straight line (position and yaw), one per step."""
+    def _segment(self, goal: np.ndarray, yaw: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """Hand positions (n, 3) and quaternions (n, 4) along a minimum-jerk straight line."""
         cfg, dt = self.config, self.world.timestep
         pos0, quat0 = self.pose
-        yaw0 = float(np.arctan2(2 * quat0[0] * quat0[3], 1 - 2 * quat0[3] ** 2))
+        yaw0 = _yaw_of_z_quat(quat0)
         yaw1 = yaw0 if yaw is None else yaw
         duration = max(
             np.linalg.norm(goal - pos0) / cfg.speed, abs(yaw1 - yaw0) / cfg.yaw_rate, 2 * dt
         )
-        n = max(1, int(np.ceil(duration / dt)))
-        for k in range(1, n + 1):
-            s = k / n
-            blend = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-            yield pos0 + blend * (goal - pos0), yaw0 + blend * (yaw1 - yaw0)
-
-    def _set_pose(self, pos: np.ndarray, yaw: float) -> None:
-        data = self.world.data
-        data.mocap_pos[self._mocap] = pos
-        data.mocap_quat[self._mocap] = yaw_quat(yaw)
+        s = np.arange(1, int(np.ceil(duration / dt)) + 1) / np.ceil(duration / dt)
+        blend = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        positions = pos0 + blend[:, None] * (goal - pos0)
+        half = (yaw0 + blend * (yaw1 - yaw0)) / 2.0
+        quats = np.stack([np.cos(half), 0.0 * half, 0.0 * half, np.sin(half)], axis=1)
+        return positions, quats
 
     def _move_to(self, goal: np.ndarray, yaw: float | None = None) -> None:
-        for pos, heading in self._segment(goal, yaw):
-            self._set_pose(pos, heading)
+        """Move the hand along a segment, one physics step per pose."""
+        positions, quats = self._segment(np.asarray(goal, dtype=float), yaw)
+        data, mocap = self.world.data, self._mocap
+        for pos, quat in zip(positions, quats, strict=True):
+            data.mocap_pos[mocap] = pos
+            data.mocap_quat[mocap] = quat
             self.world.step()
 
     def _hold_still(self, duration: float) -> None:
@@ -209,9 +225,6 @@ class Hand:
         world.model.eq_data[eq, 11] = 0.0
         world.data.eq_active[eq] = 1
 
-    def _release(self, block_id: str) -> None:
-        self.world.data.eq_active[self._welds[block_id]] = 0
-
     def _hand_for(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> tuple:
         """The hand pose that puts the held cube's centre at `cube_pos` with `cube_yaw`."""
         eq = self._welds[block_id]
@@ -232,7 +245,7 @@ class Hand:
         pos, quat = self.world.block_pose(block_id)
         _, yaw = upright(quat)
         hand_pos, hand_quat = self.pose
-        hand_yaw = float(np.arctan2(2 * hand_quat[0] * hand_quat[3], 1 - 2 * hand_quat[3] ** 2))
+        hand_yaw = _yaw_of_z_quat(hand_quat)
         self._move_to(hand_pos + (cube_pos - pos), hand_yaw + fold_quarter(cube_yaw - yaw))
 
     def _result(
@@ -256,3 +269,8 @@ class Hand:
                 f"{block_id} came to rest {error * 1000:.1f} mm from its target {target_pos}"
             )
         return placement
+
+
+def _yaw_of_z_quat(quat: np.ndarray) -> float:
+    """Angle of a rotation about z given as a quaternion (w, 0, 0, z)."""
+    return float(2.0 * np.arctan2(quat[3], quat[0]))
