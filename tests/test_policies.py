@@ -1,0 +1,121 @@
+"""Human and robot models: the contract of docs/ARCHITECTURE.md "Policies"."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ppbr.blocks import Action, actions, parse_state
+from scenarios.policies import PolicyError, RobotDecision, make_human, make_robot
+
+UP = parse_state("up")
+SIDE = parse_state("side")
+GOALS = ("T", "L")
+
+
+def _action(state, label) -> Action:
+    return next(a for a in actions(state) if a.label == label)
+
+
+@pytest.mark.parametrize("b", [0.05, 0.2, 0.32, 0.6])
+def test_pedagogic_human_signals_and_only_ppbr_reads_the_signal_below_a_third(b):
+    rng = np.random.default_rng(1)
+    human = make_human("h2", GOALS, "T")
+    assert human.act(UP, {"T": b, "L": 1 - b}, rng).label == "side"
+    assert make_human("h2", GOALS, "L").act(UP, {"T": b, "L": 1 - b}, rng).label == "up"
+    side = _action(UP, "side")
+    ioc = make_robot("ioc", GOALS, [b, 1 - b]).respond(UP, side, rng)
+    pp = make_robot("ppbr", GOALS, [b, 1 - b]).respond(UP, side, rng)
+    assert ioc.r1_posterior["T"] == pytest.approx(2 * b / (1 + b))
+    assert pp.r3_posterior["T"] == pytest.approx(1.0)
+    assert ioc.r3_posterior == pytest.approx(pp.r3_posterior)  # both reported by both
+    assert pp.belief["T"] == pytest.approx(1.0)
+    assert pp.action is not None and pp.action.successor == parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    ioc_builds_t = ioc.action.successor == parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    assert ioc_builds_t == (2 * b / (1 + b) > 0.5)
+    assert "algorithm 1" in pp.reason
+
+
+def test_oracle_and_prior_only():
+    rng = np.random.default_rng(0)
+    side = _action(UP, "side")
+    oracle = make_robot("oracle", GOALS, [0.1, 0.9], true_goal="T").respond(UP, side, rng)
+    assert oracle.belief == {"T": 1.0, "L": 0.0}
+    assert oracle.action.successor == parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    prior_only = make_robot("prior-only", GOALS, [0.1, 0.9])
+    decision = prior_only.respond(UP, side, rng)
+    assert decision.belief == {"T": 0.1, "L": 0.9}
+    assert decision.action.successor == parse_state("0,0,0;0,0,1;0,0,2;1,0,0")  # builds L
+    assert decision.r1_posterior["T"] == pytest.approx(0.2 / 1.1)
+
+
+def test_off_model_human_action_makes_the_robot_abstain_with_a_reason():
+    rng = np.random.default_rng(0)
+    corner = _action(SIDE, "side@corner")  # optimal for neither T nor L
+    for name in ("ioc", "ppbr"):
+        decision = make_robot(name, GOALS, [0.5, 0.5]).respond(SIDE, corner, rng)
+        assert isinstance(decision, RobotDecision)
+        assert decision.action is None and decision.off_model
+        assert "off-model" in decision.reason and "side@corner" in decision.reason
+        assert math.isclose(sum(decision.r1_posterior.values()), 1.0)
+        assert math.isclose(sum(decision.r3_posterior.values()), 1.0)
+    stubborn = make_robot("ppbr", GOALS, [0.5, 0.5], abstain_off_model=False)
+    assert stubborn.respond(SIDE, corner, rng).action is not None
+
+
+def test_illegal_human_action_is_reported_not_raised():
+    rng = np.random.default_rng(0)
+    far = Action("teleport", parse_state("0,0,0;0,0,1;0,0,2;0,0,3"))
+    decision = make_robot("ppbr", GOALS, [0.5, 0.5]).respond(UP, far, rng)
+    assert decision.action is None and decision.reason == "not a legal placement"
+
+
+def test_literal_human_is_indifferent_where_h0_is():
+    counts = {"side": 0, "up": 0}
+    rng = np.random.default_rng(3)
+    human = make_human("h0", GOALS, "L")
+    for _ in range(400):
+        counts[human.act(UP, {"T": 0.2, "L": 0.8}, rng).label] += 1
+    assert 150 < counts["side"] < 250  # uniform over {side, up}, both H0-optimal for L
+
+
+def test_noisy_and_scripted_humans():
+    rng = np.random.default_rng(5)
+    noisy = make_human("noisy", GOALS, "T", epsilon=1.0)
+    labels = {noisy.act(SIDE, {"T": 0.5, "L": 0.5}, rng).label for _ in range(60)}
+    assert labels == {"side@corner", "side@inline", "up"}
+    clean = make_human("noisy", GOALS, "T", epsilon=0.0)
+    assert {clean.act(UP, {"T": 0.5, "L": 0.5}, rng).label for _ in range(20)} == {"side"}
+    script = make_human("scripted", GOALS, "T", script=["place", "up"])
+    assert script.act((), {}, rng).label == "place"
+    assert script.act(parse_state("one"), {}, rng).label == "up"
+    with pytest.raises(PolicyError, match="no action for turn 2"):
+        script.act(UP, {}, rng)
+    bad = make_human("scripted", GOALS, "T", script=["jump"])
+    with pytest.raises(PolicyError, match="'jump' is not available"):
+        bad.act(UP, {}, rng)
+
+
+def test_finite_beta_robot_uses_the_r3_response():
+    rng = np.random.default_rng(0)
+    side = _action(UP, "side")
+    decision = make_robot("ppbr", GOALS, [0.2, 0.8], beta_h=2.0).respond(UP, side, rng)
+    assert 0.2 < decision.r3_posterior["T"] < 1.0
+    assert decision.r1_posterior["T"] < 2 * 0.2 / 1.2 + 1e-12
+
+
+def test_bad_names_and_options_are_errors_that_name_them():
+    with pytest.raises(PolicyError, match="unknown human model 'h9'"):
+        make_human("h9", GOALS, "T")
+    with pytest.raises(PolicyError, match="unknown robot model 'r9'"):
+        make_robot("r9", GOALS, [0.5, 0.5])
+    with pytest.raises(PolicyError, match="true goal 'O-flat'"):
+        make_human("h2", GOALS, "O-flat")
+    with pytest.raises(PolicyError, match="needs true_goal"):
+        make_robot("oracle", GOALS, [0.5, 0.5])
+    with pytest.raises(PolicyError, match="not a distribution"):
+        make_robot("ioc", GOALS, [0.5, 0.6])
+    with pytest.raises(PolicyError, match="no option"):
+        make_human("h2", GOALS, "T", temperature=3)

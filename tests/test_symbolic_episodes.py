@@ -1,0 +1,88 @@
+"""Whole symbolic episodes and sweeps: the outcomes the paper predicts."""
+
+from __future__ import annotations
+
+import pytest
+
+from ppbr.blocks import goal, parse_state
+from scenarios.symbolic import cells, prior_for, run_episode, sweep
+
+UP = parse_state("up")
+
+
+@pytest.mark.parametrize("b", [0.05, 0.2, 0.3])
+def test_from_up_ioc_builds_l_and_ppbr_builds_t_below_a_third(b):
+    prior = {"T": b, "L": 1 - b}
+    ioc = run_episode(("T", "L"), "T", prior, "h2", "ioc", seed=1, start=UP)
+    pp = run_episode(("T", "L"), "T", prior, "h2", "ppbr", seed=1, start=UP)
+    assert ioc.built_goal == "L" and not ioc.success
+    assert pp.built_goal == "T" and pp.success and pp.final == goal("T")
+    assert [s.actor for s in pp.steps] == ["human", "robot"]
+    assert pp.steps[1].r3_posterior["T"] == pytest.approx(1.0)
+    assert ioc.steps[1].r1_posterior["T"] == pytest.approx(2 * b / (1 + b))
+
+
+def test_episode_from_empty_alternates_and_is_reproducible():
+    a = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=7)
+    b = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=7)
+    assert a == b
+    assert [s.actor for s in a.steps] == ["human", "robot", "human", "robot"]
+    assert a.steps[0].action == "place"
+    assert a.steps[1].r1_posterior == pytest.approx({"T": 0.2, "L": 0.8})  # uninformative
+    assert len(a.final) == 4 and a.success
+    for before, after in zip(a.steps, a.steps[1:], strict=False):
+        assert after.state_before == before.state_after
+
+
+def test_ppbr_succeeds_at_every_prior_with_a_pedagogic_human_and_ioc_fails_for_t():
+    priors = [0.05, 0.15, 0.25, 0.45, 0.75, 0.95]
+    rows = sweep(cells([("T", "L")], priors, ["h2"], ["ioc", "ppbr"], 12, seed=3))
+    by = {(r["true_goal"], r["prior"], r["robot"]): r["success_rate"] for r in rows}
+    for p in priors:
+        assert by[("T", p, "ppbr")] == 1.0 and by[("L", p, "ppbr")] == 1.0
+    for p in (0.05, 0.15, 0.25):
+        assert by[("T", p, "ioc")] < 0.9  # fails whenever the robot's first block went up
+    for p in (0.45, 0.75, 0.95):
+        assert by[("T", p, "ioc")] == 1.0
+
+
+def test_cross_play_literal_human_from_up():
+    rows = sweep(cells([("T", "L")], [0.2], ["h0", "h2"], ["ioc", "ppbr"], 40, seed=0, start=UP))
+    by = {(r["true_goal"], r["human"], r["robot"]): r["success_rate"] for r in rows}
+    assert by[("L", "h2", "ppbr")] == 1.0
+    # a literal L-human places `side` half the time; PPBR reads it as T
+    assert 0.25 < by[("L", "h0", "ppbr")] < 0.75
+    assert by[("L", "h0", "ioc")] == 1.0  # IOC keeps L (ceiling below 1/2)
+    assert by[("T", "h0", "ioc")] == 0.0 and by[("T", "h0", "ppbr")] == 1.0
+
+
+def test_noisy_human_can_make_the_robot_abstain_and_the_episode_still_ends():
+    abstained = 0
+    for seed in range(30):
+        result = run_episode(
+            ("T", "L"),
+            "T",
+            [0.5, 0.5],
+            "noisy",
+            "ppbr",
+            seed=seed,
+            human_options={"epsilon": 0.5},
+        )
+        assert len(result.final) == 4
+        abstained += result.abstentions
+        for step in result.steps:
+            if step.actor == "robot" and step.action is None:
+                assert step.off_model and "off-model" in step.reason
+    assert abstained > 0
+
+
+def test_odd_goal_size_episode_ends_on_the_human_block():
+    result = run_episode(("I3-lying", "V-upright"), "V-upright", [0.5, 0.5], "h2", "ppbr", seed=0)
+    assert [s.actor for s in result.steps] == ["human", "robot", "human"]
+    assert result.success
+
+
+def test_prior_for_splits_the_rest_equally():
+    assert prior_for(("T", "L", "L-low"), 0.4) == {"T": 0.4, "L": 0.3, "L-low": 0.3}
+    with pytest.raises(ValueError, match="1.5"):
+        prior_for(("T", "L"), 1.5)
