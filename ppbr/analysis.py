@@ -10,8 +10,8 @@ import numpy as np
 
 from ppbr.errors import BetaError, ConventionError
 from ppbr.game import AssistanceGame
-from ppbr.levels import h2_values, r1_posterior, r3_policy, r3_posterior
-from ppbr.logspace import argmax_mask, check_beta, softmax, tolerance
+from ppbr.levels import expected_team_values, h2_values, r1_posterior
+from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, softmax, tolerance
 
 Leverage = dict[str, frozenset[str]]
 
@@ -143,11 +143,13 @@ def ppbr(game: AssistanceGame, beta_r: float) -> PPBRResult:
     leverage = leverage_from_sets(sets)
     # Algorithm 1's two early exits: an action H2-optimal for two goals, or a costly one.
     separable = leverage == sets and zero_cost_pedagogy(game, leverage)
+    # R3 from the same Q^H2 (one pass each), as r3_posterior / r3_policy at β^H = inf would.
+    posterior = boltzmann_posterior(game.prior, values, math.inf)
     return PPBRResult(
         action_separable=separable,
         leverage=leverage,
         h2_values=values,
         h2_policy=softmax(values, math.inf, axis=1),
-        r3_posterior=r3_posterior(game, math.inf, beta_r, "paper"),
-        r3_policy=r3_policy(game, math.inf, beta_r, "paper", math.inf),
+        r3_posterior=posterior,
+        r3_policy=softmax(expected_team_values(game, posterior), math.inf, axis=1),
     )

@@ -28,6 +28,7 @@ def random_game(
     q_team = rng.integers(-levels, levels + 1, size=(n_goals, n_human, n_robot)).astype(float)
     for h, size in enumerate(sizes):
         q_team[:, h, size:] = -math.inf
+    q_team = q_team[:, :, : int(sizes.max())]  # the last axis is as long as the longest row
     q_h0 = rng.integers(-levels, levels + 1, size=(n_goals, n_human)).astype(float)
     prior = rng.dirichlet(np.ones(n_goals))
     if sparse_prior and n_goals > 1:

@@ -16,7 +16,7 @@ from ppbr.analysis import (
 )
 from ppbr.errors import BetaError
 from ppbr.game import AssistanceGame
-from ppbr.levels import r3_posterior
+from ppbr.levels import r3_policy, r3_posterior
 from ppbr.paper_game import paper_game
 from ppbr.random_game import random_game
 
@@ -170,3 +170,14 @@ def test_costly_leverage_is_not_separable() -> None:
 def test_algorithm1_needs_a_finite_positive_beta_r(beta_r: float) -> None:
     with pytest.raises(BetaError):
         ppbr(paper_game(0.5), beta_r)
+
+
+def test_algorithm1_agrees_with_the_levels_at_the_limit() -> None:
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        n_g, n_h, n_r = rng.integers(1, 5, size=3)
+        game = random_game(rng, int(n_g), int(n_h), int(n_r), ragged=True, sparse_prior=True)
+        result = ppbr(game, 2.0)
+        assert np.array_equal(result.r3_posterior, r3_posterior(game, math.inf, 2.0))
+        assert np.array_equal(result.r3_policy, r3_policy(game, math.inf, 2.0))
+        assert result.leverage == leverage_map(game, 2.0)
