@@ -1,0 +1,175 @@
+"""Inverse kinematics of the tool site with mink, on an arm-only model.
+
+The IK model is arm.xml with the finger slides removed (jaws frozen at the width of a held
+cube) plus a fixed set of static boxes that stand in for the blocks of the structure, so the
+QP stays 7-dimensional and collision avoidance sees what the real arm might hit.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mink
+import mujoco
+import numpy as np
+
+from planner.arm import ARM_XML, FINGERS, HOME_Q, JOINTS, TCP
+from planner.errors import UnreachableTarget
+
+MAX_OBSTACLES: int = 16
+PARKED: np.ndarray = np.array([0.0, 0.0, -10.0])  # where unused obstacle boxes wait
+HELD_JAW: float = 0.025  # jaw travel when closed on a 5 cm cube
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A box the wrist and jaws must keep clear of (a block of the structure)."""
+
+    pos: np.ndarray
+    quat: np.ndarray  # w, x, y, z
+    half_size: float
+
+
+@dataclass(frozen=True)
+class IkSolution:
+    q: np.ndarray
+    position_error: float  # metres
+    rotation_error: float  # radians
+    iterations: int
+    solve_ms: float
+
+
+@dataclass
+class IkStats:
+    """Wall-clock time of every IK solve, for the `place` report."""
+
+    solve_ms: list[float] = field(default_factory=list)
+
+
+def build_ik_model(edge: float = 0.05) -> mujoco.MjModel:
+    """arm.xml without jaws' joints, actuators or keyframes, plus MAX_OBSTACLES parked boxes."""
+    spec = mujoco.MjSpec.from_file(str(ARM_XML))
+    for key in list(spec.keys):
+        spec.delete(key)
+    for actuator in list(spec.actuators):
+        spec.delete(actuator)
+    for equality in list(spec.equalities):
+        spec.delete(equality)
+    for tendon in list(spec.tendons):
+        spec.delete(tendon)
+    for name, side in zip(FINGERS, (1.0, -1.0), strict=True):
+        spec.delete(spec.joint(name))
+        body = spec.body(name)
+        body.pos = [body.pos[0], body.pos[1] + side * HELD_JAW, body.pos[2]]
+    # Mocap bodies, because the pose of a static geom cannot be changed after compiling
+    # (MuJoCo caches that its frame is the world's).
+    for i in range(MAX_OBSTACLES):
+        body = spec.worldbody.add_body(name=f"obstacle{i}", mocap=True, pos=PARKED)
+        body.add_geom(
+            name=f"obstacle{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[edge / 2] * 3,
+            contype=1,
+            conaffinity=1,
+        )
+    return spec.compile()
+
+
+class ArmIk:
+    """Solves tool poses for the arm, warm-started, inside limits and clear of obstacles."""
+
+    def __init__(
+        self,
+        stats: IkStats | None = None,
+        position_tolerance: float = 1e-4,
+        rotation_tolerance: float = 1e-3,
+        max_iterations: int = 200,
+        clearance: float = 0.004,
+    ) -> None:
+        self.model = build_ik_model()
+        self.stats = stats if stats is not None else IkStats()
+        self.position_tolerance = position_tolerance
+        self.rotation_tolerance = rotation_tolerance
+        self.max_iterations = max_iterations
+        self.configuration = mink.Configuration(self.model, HOME_Q.copy())
+        self.frame = mink.FrameTask(TCP, "site", position_cost=1.0, orientation_cost=1.0,
+                                    lm_damping=1e-3)
+        # A light pull to the ready pose picks one configuration out of the 7-DoF arm's
+        # one-dimensional null space without moving the tool off its target.
+        self.posture = mink.PostureTask(self.model, cost=1e-3)
+        self.posture.set_target(HOME_Q.copy())
+        self._obstacle_ids = np.array(
+            [self.model.geom(f"obstacle{i}").id for i in range(MAX_OBSTACLES)]
+        )
+        self._mocap_ids = np.array(
+            [self.model.body_mocapid[self.model.body(f"obstacle{i}").id]
+             for i in range(MAX_OBSTACLES)]
+        )
+        wrist = mink.utils.get_subtree_geom_ids(self.model, self.model.body("link6").id)
+        # Only the wrist, hand and jaws come near the structure: checking them alone keeps
+        # the QP small.
+        self.limits: list[mink.Limit] = [
+            mink.ConfigurationLimit(self.model, min_distance_from_limits=0.02),
+            mink.CollisionAvoidanceLimit(
+                self.model,
+                geom_pairs=[(wrist, list(self._obstacle_ids))],
+                minimum_distance_from_collisions=clearance,
+                collision_detection_distance=0.03,
+            ),
+        ]
+        self._joint_ids = [self.model.joint(n).id for n in JOINTS]
+
+    def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        """Place the obstacle boxes; the rest stay parked below the table."""
+        if len(obstacles) > MAX_OBSTACLES:
+            raise ValueError(f"at most {MAX_OBSTACLES} obstacles, got {len(obstacles)}")
+        data = self.configuration.data
+        for i, (gid, mocap) in enumerate(zip(self._obstacle_ids, self._mocap_ids, strict=True)):
+            if i < len(obstacles):
+                data.mocap_pos[mocap] = obstacles[i].pos
+                data.mocap_quat[mocap] = obstacles[i].quat
+                self.model.geom_size[gid] = obstacles[i].half_size
+            else:
+                data.mocap_pos[mocap] = PARKED
+
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tool position and rotation at joint angles q."""
+        self.configuration.update(q)
+        pose = self.configuration.get_transform_frame_to_world(TCP, "site")
+        return pose.translation(), pose.rotation().as_matrix()
+
+    def solve(
+        self, position: np.ndarray, rotation: np.ndarray, q_start: np.ndarray
+    ) -> IkSolution:
+        """Joint angles that put the tool at (position, rotation), starting from q_start.
+
+        Raises UnreachableTarget when the QP stalls above tolerance (joint limits, obstacles
+        or the workspace boundary are in the way).
+        """
+        start = time.perf_counter()
+        target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
+        self.frame.set_target(target)
+        self.configuration.update(np.asarray(q_start, dtype=float))
+        dt = 0.05
+        pos_err = rot_err = np.inf
+        iteration = 0
+        for iteration in range(1, self.max_iterations + 1):
+            velocity = mink.solve_ik(
+                self.configuration, [self.frame, self.posture], dt, "daqp", damping=1e-6,
+                limits=self.limits,
+            )
+            self.configuration.integrate_inplace(velocity, dt)
+            error = self.frame.compute_error(self.configuration)
+            pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+            if pos_err < self.position_tolerance and rot_err < self.rotation_tolerance:
+                break
+        elapsed = (time.perf_counter() - start) * 1e3
+        self.stats.solve_ms.append(elapsed)
+        if pos_err >= self.position_tolerance or rot_err >= self.rotation_tolerance:
+            raise UnreachableTarget(
+                f"IK stalled {pos_err * 1e3:.1f} mm / {np.degrees(rot_err):.2f} deg from "
+                f"tool target {np.round(position, 4).tolist()} after {iteration} iterations"
+            )
+        return IkSolution(self.configuration.q, pos_err, rot_err, iteration, elapsed)

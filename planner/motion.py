@@ -1,0 +1,70 @@
+"""Driving the simulated arm: follow joint paths, move the jaws, wait for the servos."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planner.arm import ArmIndex
+from planner.trajectory import JointPath
+from sim.world import World
+
+CONTROL_STEPS: int = 5  # physics steps per servo update: 100 Hz at the scene's 2 ms
+
+
+class Mover:
+    """Sends servo targets to the arm in a World and steps its physics."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.index = ArmIndex.of(world.model)
+        self.physics_wall: float = 0.0  # wall-clock seconds spent inside mj_step
+        self.physics_sim: float = 0.0  # simulated seconds advanced
+
+    def _step(self, n: int) -> None:
+        start = time.perf_counter()
+        self.world.step(n)
+        self.physics_wall += time.perf_counter() - start
+        self.physics_sim += n * self.world.timestep
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.index.q(self.world.data)
+
+    @property
+    def q_target(self) -> np.ndarray:
+        return self.world.data.ctrl[self.index.actuators].copy()
+
+    def follow(self, path: JointPath) -> None:
+        """Track a joint path, updating the servo targets at 100 Hz."""
+        dt = CONTROL_STEPS * self.world.timestep
+        t = 0.0
+        while t < path.duration:
+            t += dt
+            self.world.data.ctrl[self.index.actuators] = path.at(t)
+            self._step(CONTROL_STEPS)
+
+    def wait(self, seconds: float) -> None:
+        """Hold the current targets."""
+        self._step(max(1, round(seconds / self.world.timestep)))
+
+    def converge(self, tolerance: float = 2e-4, max_time: float = 1.0) -> float:
+        """Hold targets until every joint is within `tolerance` rad of them; returns the gap."""
+        data = self.world.data
+        elapsed = 0.0
+        gap = float(np.max(np.abs(self.q - self.q_target)))
+        while gap > tolerance and elapsed < max_time:
+            self._step(CONTROL_STEPS)
+            elapsed += CONTROL_STEPS * self.world.timestep
+            gap = float(np.max(np.abs(data.qpos[self.index.qpos] - self.q_target)))
+        return gap
+
+    def jaws(self, target: float, duration: float) -> None:
+        """Ramp the gripper's target linearly to `target` over `duration` seconds."""
+        ctrl = self.world.data.ctrl
+        start = float(ctrl[self.index.gripper])
+        steps = max(1, round(duration / (CONTROL_STEPS * self.world.timestep)))
+        for k in range(1, steps + 1):
+            ctrl[self.index.gripper] = start + (target - start) * k / steps
+            self._step(CONTROL_STEPS)

@@ -1,0 +1,281 @@
+"""Pick a cube from anywhere on the table and set it down on a target pose, by friction grasp.
+
+One placement: approach, descend, grasp, lift, transport, align, lower, release, retreat.
+Before letting go the planner measures the held cube's pose (at approach height and again just
+above the target) and moves the tool by the error, because the cube slips in the soft friction
+grasp by millimetres. A failed placement is retried once from a fresh grasp.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.arm import GRIPPER_CLOSED, GRIPPER_OPEN, HOME_Q, JAW_HOLDING_MIN, ArmIndex
+from planner.errors import (
+    BlockFell,
+    GraspLost,
+    PlacementMissed,
+    PlannerError,
+    UnreachableTarget,
+)
+from planner.grasp import closest, free_squeeze_angles, natural_squeeze
+from planner.ik import ArmIk, IkStats, Obstacle
+from planner.motion import Mover
+from planner.poses import QUARTER, quat_tilt, quat_yaw, tool_squeeze_angle, wrap, yaw_error
+from planner.trajectory import ToolPose, line
+from sim.world import BLOCK_EDGE, World
+
+TILT_LIMIT: float = math.radians(10.0)  # SPEC 3: beyond this a block counts as toppled
+
+
+@dataclass(frozen=True)
+class PlaceSettings:
+    """Heights, speeds and tolerances of a placement (metres, seconds, radians)."""
+
+    travel_clearance: float = 0.04  # held cube's bottom above the tallest block in transit
+    approach_height: float = 0.04  # held cube's bottom above its target while aligning
+    release_gap: float = 0.0015  # held cube's bottom above its support when let go
+    side_gap: float = 0.0  # extra distance kept from a neighbour in the same layer
+    pregrasp_height: float = 0.06  # tool above the cube before descending on it
+    corrections: int = 2  # measurements of the held cube just above the target
+    correction_tolerance: float = 3e-4  # stop correcting below this position error
+    move_speed: float = 0.25
+    fine_speed: float = 0.05
+    close_time: float = 0.3
+    open_travel: float = 0.008  # each jaw opens by this much to let go
+    slip_limit: float = 0.01  # held cube farther than this from where it was: grasp lost
+    miss_limit: float = 0.2 * BLOCK_EDGE  # SPEC 3: farther than this, not on its cell
+    miss_yaw: float = math.radians(10.0)
+
+
+@dataclass(frozen=True)
+class PlaceResult:
+    """How one placement ended (errors measured after the blocks settled)."""
+
+    block_id: str
+    position_error: float  # metres, cube centre to target
+    yaw_error: float  # radians, mod 90 deg
+    others_moved: float  # metres, largest displacement of another block off its supply
+    attempts: int
+
+
+class PickPlace:
+    """The arm's pick-and-place skill; keeps IK timings and physics time across placements."""
+
+    def __init__(self, settings: PlaceSettings | None = None, stats: IkStats | None = None):
+        self.settings = settings or PlaceSettings()
+        self.ik_stats = stats if stats is not None else IkStats()
+        self.ik = ArmIk(self.ik_stats)
+        self.physics_wall = 0.0
+        self.physics_sim = 0.0
+
+    # --- public ---------------------------------------------------------------------------
+
+    def place_block(
+        self, world: World, block_id: str, target_pos: np.ndarray, target_yaw: float
+    ) -> PlaceResult:
+        """Move `block_id` to rest at `target_pos` (its centre) with yaw `target_yaw` (mod 90).
+
+        Raises UnreachableTarget, GraspLost, BlockFell or PlacementMissed.
+        """
+        target_pos = np.asarray(target_pos, dtype=float)
+        mover = Mover(world)
+        before = self._structure_poses(world, exclude=block_id)
+        try:
+            for attempt in (1, 2):
+                try:
+                    self._attempt(world, mover, block_id, target_pos, target_yaw)
+                    break
+                except (GraspLost, PlacementMissed):
+                    if attempt == 2:
+                        raise
+                    self._let_go(world, mover)
+                    _, quat = world.block_pose(block_id)
+                    if quat_tilt(quat) > TILT_LIMIT:
+                        raise BlockFell(f"{block_id} toppled; cannot grasp it again") from None
+            pos, quat = world.block_pose(block_id)
+            return PlaceResult(
+                block_id=block_id,
+                position_error=float(np.linalg.norm(pos - target_pos)),
+                yaw_error=abs(yaw_error(quat_yaw(quat), target_yaw)),
+                others_moved=self._moved(world, before),
+                attempts=attempt,
+            )
+        finally:
+            self.physics_wall += mover.physics_wall
+            self.physics_sim += mover.physics_sim
+
+    def go_home(self, world: World) -> None:
+        """Return the tool to the ready pose high above the table, jaws open."""
+        mover = Mover(world)
+        self._home(world, mover)
+        self.physics_wall += mover.physics_wall
+        self.physics_sim += mover.physics_sim
+
+    # --- one attempt ----------------------------------------------------------------------
+
+    def _attempt(
+        self, world: World, mover: Mover, block_id: str, target_pos: np.ndarray, target_yaw: float
+    ) -> None:
+        s = self.settings
+        idx = mover.index
+        others = [world.block_pose(b)[0] for b in world.block_ids() if b != block_id]
+        self.ik.set_obstacles(
+            [Obstacle(*world.block_pose(b), BLOCK_EDGE / 2) for b in world.block_ids()
+             if b != block_id]
+        )
+        cube_pos, cube_quat = world.block_pose(block_id)
+        if quat_tilt(cube_quat) > TILT_LIMIT:
+            tilt = math.degrees(quat_tilt(cube_quat))
+            raise BlockFell(f"{block_id} is not upright ({tilt:.0f} deg)")
+        pick_angles = free_squeeze_angles(cube_pos, quat_yaw(cube_quat), others, BLOCK_EDGE)
+        place_angles = free_squeeze_angles(target_pos, target_yaw, others, BLOCK_EDGE)
+        if not pick_angles:
+            raise GraspLost(f"{block_id} has neighbours on every side; no room for the jaws")
+        if not place_angles:
+            raise UnreachableTarget(
+                f"target {np.round(target_pos, 3).tolist()} has neighbours across both axes"
+            )
+        pick_squeeze = closest(pick_angles, natural_squeeze(cube_pos))
+
+        travel_z = self._travel_height(world, block_id, target_pos)
+        tool = self._tool_now(world, idx)
+        # Approach: up to travel height, over the cube, then down onto it with open jaws.
+        mover.jaws(GRIPPER_OPEN, 0.1)
+        above_cube = ToolPose(cube_pos + [0, 0, s.pregrasp_height], pick_squeeze)
+        tool = self._move(mover, tool, tool.at_height(max(tool.pos[2], travel_z)))
+        tool = self._move(mover, tool, above_cube.at_height(max(travel_z, above_cube.pos[2])))
+        tool = self._move(mover, tool, above_cube)
+        tool = self._move(mover, tool, ToolPose(cube_pos.copy(), pick_squeeze), s.fine_speed)
+        mover.converge()
+        # Grasp.
+        mover.jaws(GRIPPER_CLOSED, s.close_time)
+        mover.wait(0.2)
+        if idx.jaw(world.data) < JAW_HOLDING_MIN:
+            raise GraspLost(f"jaws closed on nothing at {block_id}")
+        # Lift and transport, turning the cube onto the target's yaw on the way.
+        tool = self._move(mover, tool, tool.at_height(travel_z), s.fine_speed * 2)
+        mover.converge()
+        offset = self._held_offset(world, idx, block_id)
+        if np.linalg.norm(offset) > s.slip_limit:
+            raise GraspLost(f"{block_id} slipped {np.linalg.norm(offset) * 1e3:.0f} mm in the lift")
+        grip_yaw = yaw_error(quat_yaw(world.block_pose(block_id)[1]), tool.squeeze)
+        place_squeeze = closest(place_angles, natural_squeeze(target_pos)) - grip_yaw
+        above_target = ToolPose(target_pos - offset, place_squeeze).at_height(travel_z)
+        tool = self._move(mover, tool, above_target)
+        self._check_held(world, idx, block_id)
+        # Align above the structure, lower straight down, align again just above the support.
+        high = np.array([target_pos[0], target_pos[1], travel_z + offset[2]])
+        tool = self._correct(world, mover, tool, block_id, high, target_yaw, 1)
+        release_pos = target_pos + [0, 0, s.release_gap]
+        offset = self._held_offset(world, idx, block_id)
+        tool = self._move(mover, tool, ToolPose(release_pos - offset, tool.squeeze), s.fine_speed)
+        tool = self._correct(world, mover, tool, block_id, release_pos, target_yaw, s.corrections)
+        self._check_held(world, idx, block_id)
+        # Release and retreat.
+        mover.jaws(idx.jaw(world.data) + s.open_travel, 0.2)
+        mover.wait(0.1)
+        self._let_go(world, mover)
+        self._verify(world, block_id, target_pos, target_yaw)
+
+    # --- steps ----------------------------------------------------------------------------
+
+    def _move(self, mover: Mover, start: ToolPose, goal: ToolPose, speed: float | None = None
+              ) -> ToolPose:
+        path = line(self.ik, start, goal, mover.q_target, speed or self.settings.move_speed)
+        mover.follow(path)
+        return goal
+
+    def _correct(
+        self, world: World, mover: Mover, tool: ToolPose, block_id: str,
+        goal: np.ndarray, goal_yaw: float, iterations: int,
+    ) -> ToolPose:
+        """Move the tool by the held cube's measured pose error, up to `iterations` times."""
+        for _ in range(iterations):
+            mover.converge()
+            pos, quat = world.block_pose(block_id)
+            error = pos - goal
+            yaw_err = yaw_error(quat_yaw(quat), goal_yaw)
+            if np.linalg.norm(error) < self.settings.correction_tolerance and abs(yaw_err) < 2e-3:
+                break
+            tool = self._move(
+                mover, tool, ToolPose(tool.pos - error, tool.squeeze - yaw_err),
+                self.settings.fine_speed,
+            )
+        mover.converge()
+        return tool
+
+    def _let_go(self, world: World, mover: Mover) -> None:
+        """Open the jaws fully and back the tool straight up, clear of the blocks."""
+        mover.jaws(GRIPPER_OPEN, 0.2)
+        tool = self._tool_now(world, mover.index)
+        up = max(tool.pos[2] + 0.06, self._travel_height(world, None, tool.pos))
+        self._move(mover, self._commanded_tool(mover), tool.at_height(up), 2 * self.settings.fine_speed)
+
+    def _home(self, world: World, mover: Mover) -> None:
+        home_pos, home_rot = self.ik.forward(HOME_Q)
+        tool = self._commanded_tool(mover)
+        travel = max(tool.pos[2], home_pos[2])
+        tool = self._move(mover, tool, tool.at_height(travel))
+        self._move(mover, tool, ToolPose(home_pos, tool_squeeze_angle(home_rot)))
+        mover.converge()
+
+    def _verify(self, world: World, block_id: str, target_pos: np.ndarray, target_yaw: float
+                ) -> None:
+        world.settle(max_time=2.0)
+        pos, quat = world.block_pose(block_id)
+        if quat_tilt(quat) > TILT_LIMIT:
+            raise BlockFell(f"{block_id} toppled ({math.degrees(quat_tilt(quat)):.0f} deg tilt)")
+        error = float(np.linalg.norm(pos - target_pos))
+        yaw_err = abs(yaw_error(quat_yaw(quat), target_yaw))
+        if error > self.settings.miss_limit or yaw_err > self.settings.miss_yaw:
+            raise PlacementMissed(
+                f"{block_id} settled {error * 1e3:.1f} mm / {math.degrees(yaw_err):.1f} deg "
+                "from its target"
+            )
+
+    # --- measurements ---------------------------------------------------------------------
+
+    def _tool_now(self, world: World, idx: ArmIndex) -> ToolPose:
+        pos, rot = idx.tcp_pose(world.data)
+        return ToolPose(pos, tool_squeeze_angle(rot))
+
+    def _commanded_tool(self, mover: Mover) -> ToolPose:
+        pos, rot = self.ik.forward(mover.q_target)
+        return ToolPose(pos, tool_squeeze_angle(rot))
+
+    def _held_offset(self, world: World, idx: ArmIndex, block_id: str) -> np.ndarray:
+        """Cube centre minus tool position (world frame)."""
+        return world.block_pose(block_id)[0] - idx.tcp_pose(world.data)[0]
+
+    def _check_held(self, world: World, idx: ArmIndex, block_id: str) -> None:
+        now = self._held_offset(world, idx, block_id)
+        if idx.jaw(world.data) < JAW_HOLDING_MIN or np.linalg.norm(now) > self.settings.slip_limit:
+            raise GraspLost(
+                f"{block_id} is {np.linalg.norm(now) * 1e3:.0f} mm from the tool "
+                f"(jaws at {idx.jaw(world.data) * 1e3:.0f} mm)"
+            )
+
+    def _travel_height(self, world: World, block_id: str | None, target: np.ndarray) -> float:
+        """Tool height at which a held cube clears every block on the table."""
+        s = self.settings
+        tops = [world.block_pose(b)[0][2] + BLOCK_EDGE / 2 for b in world.block_ids()
+                if b != block_id]
+        top = max(tops + [target[2] + BLOCK_EDGE / 2, 0.0])
+        return top + s.travel_clearance + BLOCK_EDGE / 2
+
+    @staticmethod
+    def _structure_poses(world: World, exclude: str) -> dict[str, np.ndarray]:
+        return {b: world.block_pose(b)[0] for b in world.block_ids()
+                if b != exclude and not world.on_supply(b)}
+
+    @staticmethod
+    def _moved(world: World, before: dict[str, np.ndarray]) -> float:
+        moved = [float(np.linalg.norm(world.block_pose(b)[0] - p)) for b, p in before.items()]
+        return max(moved, default=0.0)
+
+
+__all__ = ["PickPlace", "PlaceResult", "PlaceSettings", "PlannerError", "QUARTER", "wrap"]
