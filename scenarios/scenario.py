@@ -39,6 +39,7 @@ _KNOWN_KEYS: frozenset[str] = frozenset(
         "gamma",
         "human",
         "robot",
+        "robots",
         "human_options",
         "robot_options",
         "anchor",
@@ -82,6 +83,12 @@ class Scenario:
     human_options: Mapping[str, Any] = field(default_factory=dict)
     robot_options: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<memory>"
+    robots: tuple[str, ...] = ()
+    """Robots `ppbr-sim run` plays side by side when the command line names none."""
+
+    def run_robots(self) -> tuple[str, ...]:
+        """The robots to run by default: `robots` if the file lists them, else `robot`."""
+        return self.robots or (self.robot,)
 
     def prior_dict(self) -> dict[str, float]:
         """The prior as goal -> probability."""
@@ -233,7 +240,17 @@ def from_dict(
         human_options=_table(raw.get("human_options", {}), source, "human_options"),
         robot_options=_table(raw.get("robot_options", {}), source, "robot_options"),
         source=source,
+        robots=_robot_list(raw.get("robots", []), source),
     )
+
+
+def _robot_list(value: Any, source: str) -> tuple[str, ...]:
+    if not isinstance(value, list):
+        raise ScenarioError(f"{source}: field 'robots': expected a list of robot models")
+    robots = tuple(_choice(r, ROBOTS, source, "robots") for r in value)
+    if len(set(robots)) != len(robots):
+        raise ScenarioError(f"{source}: field 'robots': duplicate robot in {list(robots)}")
+    return robots
 
 
 def _required(raw: Mapping[str, Any], key: str, source: str) -> Any:

@@ -141,3 +141,11 @@ def test_library_validation_names_unknown_goal_and_mixed_sizes() -> None:
         scenario.from_dict(raw | {"goals": ["T", "Q"]})
     with pytest.raises(ScenarioError, match="same number of blocks"):
         scenario.from_dict(raw | {"goals": ["T", "I3-lying"]})
+
+
+def test_robots_list_defaults_to_the_robot_and_is_validated() -> None:
+    assert _load(_valid()).run_robots() == ("ppbr",)
+    assert _load(_valid() | {"robots": ["ioc", "ppbr"]}).run_robots() == ("ioc", "ppbr")
+    with pytest.raises(ScenarioError, match="'robots'"):
+        _load(_valid() | {"robots": ["ioc", "r2d2"]})
+    assert scenario.load("corrigibility").run_robots() == ("ioc", "ppbr")

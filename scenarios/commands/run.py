@@ -1,0 +1,187 @@
+"""`ppbr-sim run SCENARIO`: play a scenario in physics, record it, optionally film it.
+
+Writes DIR/<robot>.rrd (Rerun), DIR/<robot>.json and, with --video, DIR/<robot>.mp4; with no
+--robot it plays the scenario's `robots` list (corrigibility: IOC and PPBR) and prints them
+side by side.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Rendering is offscreen; mujoco reads MUJOCO_GL when first imported, so set it now.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, TextIO  # noqa: E402
+
+ROBOT_CHOICES = ("ppbr", "ioc", "oracle", "prior-only")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser(
+        "run",
+        help="play a scenario in physics: Rerun recording, JSON record, optional MP4",
+        description="Play a scenario (a shipped name such as 'corrigibility', or a TOML path) in "
+        "MuJoCo: the simulated human places through its hand, the robot perceives, infers and "
+        "places with the arm. Writes DIR/<robot>.rrd and DIR/<robot>.json (and DIR/<robot>.mp4 "
+        "with --video).",
+    )
+    parser.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or .toml path")
+    parser.add_argument(
+        "--robot",
+        action="append",
+        default=None,
+        metavar="ROBOT",
+        help=f"robot model ({', '.join(ROBOT_CHOICES)}); repeat or comma-separate for several "
+        "(default: the scenario's robots)",
+    )
+    parser.add_argument("--prior", type=float, default=None, help="prior of the first goal")
+    parser.add_argument("--seed", type=int, default=None, help="seed (default: the file's)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: out/<scenario>)"
+    )
+    parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
+    parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.set_defaults(func=_run)
+
+
+def _robots(args: argparse.Namespace, default: tuple[str, ...]) -> tuple[str, ...]:
+    from scenarios.cli import CliError
+
+    if not args.robot:
+        return default
+    robots = tuple(r.strip() for item in args.robot for r in item.split(",") if r.strip())
+    for robot in robots:
+        if robot not in ROBOT_CHOICES:
+            raise CliError(f"unknown robot {robot!r}; choose from {', '.join(ROBOT_CHOICES)}")
+    return tuple(dict.fromkeys(robots))
+
+
+class ProgressBar:
+    """One line on stderr per robot, redrawn in place on a terminal."""
+
+    def __init__(self, label: str, stream: TextIO = sys.stderr, width: int = 24) -> None:
+        self.label, self.stream, self.width = label, stream, width
+        self.tty = stream.isatty()
+        self.start = time.perf_counter()
+        self._last = ""
+
+    def __call__(self, done: int, total: int, text: str) -> None:
+        filled = int(self.width * done / max(total, 1))
+        bar = "#" * filled + "-" * (self.width - filled)
+        line = (
+            f"[{self.label:>10}] |{bar}| {done}/{total} blocks  {text:<28.28}"
+            f" {time.perf_counter() - self.start:6.1f} s"
+        )
+        if self.tty:
+            self.stream.write("\r" + line)
+        elif text != self._last:
+            self.stream.write(line + "\n")
+        self._last = text
+        self.stream.flush()
+
+    def finish(self, text: str) -> None:
+        """End the line with the outcome."""
+        if self.tty:
+            self.stream.write("\n")
+        self.stream.write(f"[{self.label:>10}] {text}\n")
+        self.stream.flush()
+
+
+def _run(args: argparse.Namespace) -> int:
+    from scenarios.cli import CliError
+    from scenarios.scenario import ScenarioError, load
+
+    if args.seed is not None and args.seed < 0:
+        raise CliError(f"--seed must be >= 0, got {args.seed}")
+    try:
+        base = load(args.scenario)
+        base = base.with_overrides(prior=args.prior, seed=args.seed)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from exc
+    robots = _robots(args, base.run_robots())
+    out = args.out if args.out is not None else Path("out") / base.name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"cannot create --out directory {str(out)!r}: {exc}") from exc
+
+    from scenarios.episode import run_episode
+
+    results: list[dict[str, Any]] = []
+    for robot in robots:
+        scenario = base.with_overrides(robot=robot)
+        bar = ProgressBar(robot)
+        result = run_episode(
+            scenario,
+            rrd_path=None if args.no_record else out / f"{robot}.rrd",
+            video_path=out / f"{robot}.mp4" if args.video else None,
+            progress=bar,
+        )
+        record = result.to_json()
+        record["files"]["json"] = str(out / f"{robot}.json")
+        (out / f"{robot}.json").write_text(json.dumps(record, indent=2) + "\n")
+        bar.finish(
+            f"{result.status}: built {result.built_goal or 'no goal'}, "
+            f"{'success' if result.success else 'failure'} "
+            f"({result.sim_seconds:.1f} s simulated, {result.wall_seconds:.1f} s wall)"
+        )
+        results.append(record)
+    if args.json:
+        print(json.dumps({"scenario": base.name, "runs": results}, indent=2))
+    else:
+        print(side_by_side(base.name, results))
+    return 0 if all(r["status"] in ("ok", "abstained") for r in results) else 1
+
+
+def _belief_text(belief: dict[str, float] | None) -> str:
+    if not belief:
+        return ""
+    return " ".join(f"{g}={p:.2f}" for g, p in belief.items())
+
+
+def side_by_side(name: str, runs: list[dict[str, Any]]) -> str:
+    """A readable table: one column per robot, one row per step, then the outcome."""
+    first = runs[0]
+    prior = ", ".join(f"b({g})={p:.2f}" for g, p in first["prior"].items())
+    header = (
+        f"{name}: goals {', '.join(first['goals'])}; true goal {first['true_goal']}; {prior}; "
+        f"human {first['human']}; seed {first['seed']}"
+    )
+    width = 34
+    lines = [header, f"{'step':<5}{'actor':<7}" + "".join(f"{r['robot']:<{width}}" for r in runs)]
+    n_steps = max(len(r["steps"]) for r in runs)
+    for i in range(n_steps):
+        cells, actor = [], ""
+        for run in runs:
+            if i >= len(run["steps"]):
+                cells.append("")
+                continue
+            step = run["steps"][i]
+            actor = step["actor"]
+            text = step["action"] or "abstains"
+            if step["actor"] == "robot":
+                text += f"  [{_belief_text(step['belief'])}]"
+            cells.append(text)
+        lines.append(f"{i:<5}{actor:<7}" + "".join(f"{c:<{width}}" for c in cells))
+    outcome = []
+    for run in runs:
+        mark = "success" if run["success"] else "failure"
+        text = f"{run['built_goal'] or 'none'} ({mark})"
+        if run["status"] not in ("ok",):
+            where = (run.get("error") or {}).get("where", "")
+            text = f"{run['status']} at {where}" if where else run["status"]
+        outcome.append(text)
+    lines.append(f"{'built':<12}" + "".join(f"{c:<{width}}" for c in outcome))
+    for run in runs:
+        if run.get("error"):
+            lines.append(f"{run['robot']}: {run['error']['type']}: {run['error']['message']}")
+    files = sorted({str(Path(p).parent) for r in runs for p in r["files"].values()})
+    lines.append(f"files in {', '.join(files)}")
+    return "\n".join(lines)
