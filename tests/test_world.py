@@ -1,0 +1,110 @@
+"""sim.world: block index, home poses, seeded reset, settling and speed."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from sim.errors import NotSettled, SceneError, UnknownBlock
+from sim.hand import Hand
+from sim.perception import LatticeFrame
+from sim.world import BLOCK_EDGE, TABLE_Z, WORKSPACE, World, yaw_of
+
+
+@pytest.fixture(scope="module")
+def world() -> World:
+    return World.load()
+
+
+def test_blocks_and_owners(world: World) -> None:
+    ids = world.block_ids()
+    assert ids == tuple(f"cube_h{i}" for i in range(6)) + tuple(f"cube_r{i}" for i in range(6))
+    assert world.block_ids("human") == ids[:6]
+    assert all(world.owner(b) == "robot" for b in world.block_ids("robot"))
+    assert world.block_edge("cube_h0") == pytest.approx(BLOCK_EDGE, abs=5e-4)
+    with pytest.raises(UnknownBlock, match="cube_x9"):
+        world.owner("cube_x9")
+
+
+def test_home_poses_are_the_supply_rows(world: World) -> None:
+    world.reset(0)
+    for owner, y in (("human", 0.35), ("robot", -0.35)):
+        for i, block in enumerate(world.block_ids(owner)):
+            pos, quat = world.block_pose(block)
+            assert pos[:2] == pytest.approx([0.30 + 0.08 * i, y], abs=1e-9)
+            assert pos[2] == pytest.approx(TABLE_Z + BLOCK_EDGE / 2.0, abs=1e-3)
+            assert quat == pytest.approx([1.0, 0.0, 0.0, 0.0])
+            assert world.on_supply(block)
+
+
+def test_reset_is_seeded_and_jitter_is_bounded(world: World) -> None:
+    def poses(seed: int) -> np.ndarray:
+        world.reset(seed, jitter_m=0.004, jitter_yaw_deg=5.0)
+        return np.array([np.concatenate(world.block_pose(b)) for b in world.block_ids()])
+
+    a, b, c = poses(7), poses(7), poses(8)
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+    for block, row in zip(world.block_ids(), a, strict=True):
+        home, _ = world.home_pose(block)
+        assert np.all(np.abs(row[:2] - home[:2]) <= 0.004)
+        assert abs(np.degrees(yaw_of(row[3:]))) <= 5.0
+    world.reset(0)
+
+
+def test_reset_restores_a_disturbed_world(world: World) -> None:
+    world.reset(0)
+    reference = world.block_pose("cube_r2")[0]
+    world.set_block_pose("cube_r2", np.array([0.5, 0.0, 0.3]))
+    world.step(50)
+    assert world.time > 0.0
+    world.reset(0)
+    assert world.time == 0.0
+    assert world.block_pose("cube_r2")[0] == pytest.approx(reference)
+
+
+def test_settle_waits_for_a_dropped_block(world: World) -> None:
+    world.reset(0)
+    drop = np.array([0.5, 0.0, TABLE_Z + 0.1])
+    world.set_block_pose("cube_h0", drop)
+    with pytest.raises(NotSettled):
+        world.settle(0.05, raise_on_timeout=True)
+    result = world.settle(3.0)
+    assert result.settled
+    assert 0.05 < result.time < 3.0
+    pos, _ = world.block_pose("cube_h0")
+    assert pos[2] == pytest.approx(TABLE_Z + world.block_edge("cube_h0") / 2.0, abs=5e-4)
+    assert world.block_speed("cube_h0") <= 2e-3
+    world.reset(0)
+
+
+def test_load_rejects_a_bad_path(tmp_path) -> None:
+    with pytest.raises(SceneError):
+        World.load(tmp_path / "missing.xml")
+
+
+def test_workspace_lies_on_the_table() -> None:
+    assert WORKSPACE.contains(np.array([0.5, 0.0]))
+    assert not WORKSPACE.contains(np.array([0.5, 0.35]))
+
+
+@pytest.mark.slow
+def test_real_time_factor_at_least_10(world: World) -> None:
+    """The whole scene, with the hand building a structure, runs 10x faster than real time.
+
+    CPU time of this process is used, not wall time, so that other jobs on a shared
+    machine do not count against the physics.
+    """
+    world.reset(0)
+    hand = Hand(world)
+    frame = LatticeFrame.on_table(0.5, 0.0, 0.4)
+    start_sim, start_cpu = world.time, time.process_time()
+    for cell in [(0, 0, 0), (1, 0, 0), (1, 0, 1), (-1, 0, 0)]:
+        hand.place_cell(frame, cell)
+    world.settle(1.0)
+    factor = (world.time - start_sim) / (time.process_time() - start_cpu)
+    print(f"real-time factor {factor:.1f}")
+    assert factor >= 10.0
+    world.reset(0)
