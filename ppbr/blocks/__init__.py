@@ -12,6 +12,7 @@ from ppbr.blocks.actions import (
     successors,
 )
 from ppbr.blocks.builder import build_game, prior_vector, resolve_goals, robot_actions
+from ppbr.blocks.caches import clear_caches
 from ppbr.blocks.dp import q_alone, q_team, v_alone, v_team
 from ppbr.blocks.errors import BlocksError, GoalError, PlacementError, StructureError
 from ppbr.blocks.group import Canonical, Transform, canonical, rotate, to_canonical
@@ -45,6 +46,7 @@ __all__ = [
     "actions",
     "build_game",
     "canonical",
+    "clear_caches",
     "enumerate_structures",
     "goal",
     "goal_name",

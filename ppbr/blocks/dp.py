@@ -22,7 +22,7 @@ from functools import lru_cache
 from ppbr.blocks.actions import _actions
 from ppbr.blocks.errors import BlocksError
 from ppbr.blocks.group import Canonical, canonical
-from ppbr.blocks.reward import score
+from ppbr.blocks.reward import _best_overlap
 
 Cells = Iterable[Iterable[int]]
 
@@ -35,7 +35,9 @@ def _gamma(gamma: float) -> float:
 
 
 def _reward(before: Canonical, after: Canonical, goal: Canonical) -> int:
-    return score(after, goal) - score(before, goal)
+    # score(S; g) = 2 max|S ∩ σg| − |S| on forms already canonical (no re-validation)
+    gained = _best_overlap(after, goal) - _best_overlap(before, goal)
+    return 2 * gained - (len(after) - len(before))
 
 
 def robot_successors(after_human: Canonical, size: int) -> tuple[Canonical, ...]:
