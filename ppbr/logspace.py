@@ -95,8 +95,12 @@ def boltzmann_posterior(
         return _limit_posterior(prior, values, atol)
     z = beta * (values - values.max(axis=1, keepdims=True))
     # log π(a|θ) = z − logsumexp_a z: exact in log space, stable at β = 1e6.
-    log_lik = z - np.log(np.exp(z).sum(axis=1, keepdims=True))
-    return _normalise_log(log_prior(prior)[None, :] + log_lik.T, axis=1)
+    log_lik = (z - np.log(np.exp(z).sum(axis=1, keepdims=True))).T  # (n_a, n_θ)
+    # Shift each action's log-likelihoods by their max over θ before adding log b: at β = 1e6
+    # they are ~ -1e6, where adding log b would lose ~1e-10 to rounding.
+    support = prior[None, :] > 0
+    log_lik = log_lik - np.where(support, log_lik, -math.inf).max(axis=1, keepdims=True)
+    return _normalise_log(log_prior(prior)[None, :] + log_lik, axis=1)
 
 
 def regret(values: np.ndarray, atol: float = ATOL) -> np.ndarray:

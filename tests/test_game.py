@@ -126,3 +126,12 @@ def test_bayes_at_huge_beta_is_finite_and_matches_the_limit() -> None:
         assert np.allclose(finite, limit, atol=1e-12)
     # a = 0: optimal only for goal 0 -> certain; a = 1: optimal only for goal 1.
     assert limit.tolist()[0] == [1.0, 0.0] and limit.tolist()[1] == [0.0, 1.0]
+
+
+def test_bayes_keeps_full_precision_at_huge_beta() -> None:
+    # Identical likelihood rows carry no information: the posterior is the prior to rounding,
+    # even though each log-likelihood is about -1e6 (where float spacing is ~1e-10).
+    prior = np.array([1 / 3, 2 / 3, 0.0])
+    values = np.array([[0.0, 0.0, 1.0]] * 3)
+    posterior = boltzmann_posterior(prior, values, 1e6)
+    assert np.allclose(posterior, prior, rtol=0, atol=1e-15)
