@@ -58,3 +58,12 @@ def test_at_side_the_inline_placement_is_t_only_and_up_signals_l():
     assert report["h0_optimal"] == {"T": ["side@inline", "up"], "L": ["up"]}
     assert report["leverage"] == {"T": ["side@inline"], "L": ["up"]}
     assert report["off_model"]["side@corner"] is True
+
+
+def test_at_one_the_robot_follow_ups_are_worth_the_same_under_both_goals():
+    from ppbr.blocks import actions, goal, v_team
+
+    follow = {a.label: a.successor for a in actions(parse_state("one"))}
+    assert set(follow) == {"side", "up"}
+    for name in ("T", "L"):
+        assert v_team(follow["side"], goal(name)) == v_team(follow["up"], goal(name)) == 2

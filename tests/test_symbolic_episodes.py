@@ -86,3 +86,15 @@ def test_prior_for_splits_the_rest_equally():
     assert prior_for(("T", "L", "L-low"), 0.4) == {"T": 0.4, "L": 0.3, "L-low": 0.3}
     with pytest.raises(ValueError, match="1.5"):
         prior_for(("T", "L"), 1.5)
+
+
+def test_finite_beta_pedagogic_human_still_teaches_ppbr_from_up():
+    wins = sum(
+        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=s, start=UP, beta_h=5.0).success
+        for s in range(40)
+    )
+    ioc = sum(
+        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ioc", seed=s, start=UP, beta_h=5.0).success
+        for s in range(40)
+    )
+    assert wins >= 36 and ioc <= 4
