@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ppbr import levels
-from ppbr.analysis import ppbr
+from ppbr.analysis import PPBRResult, ppbr
 from ppbr.blocks import Action, Canonical, actions, build_game, canonical, goal_set, robot_actions
 from ppbr.game import AssistanceGame
 from ppbr.logspace import check_beta
@@ -103,7 +103,7 @@ def _pick(probs: np.ndarray, rng: RandomSource) -> int:
     """An index drawn from a probability vector with one uniform number."""
     cumulative = np.cumsum(probs)
     u = float(rng.random()) * float(cumulative[-1])
-    return int(min(np.searchsorted(cumulative, u, side="right"), len(probs) - 1))
+    return min(int(np.searchsorted(cumulative, u, side="right")), len(probs) - 1)
 
 
 def _params(options: dict[str, Any]) -> ModelParams:
@@ -116,7 +116,7 @@ def _no_more(options: dict[str, Any], name: str) -> None:
         raise PolicyError(f"model {name!r} has no option(s) {sorted(options)}")
 
 
-def _game(goals: tuple[str, ...], state: Canonical, belief: Belief, gamma: float):
+def _game(goals: tuple[str, ...], state: Canonical, belief: Belief, gamma: float) -> AssistanceGame:
     return build_game(goals, state, [float(belief[g]) for g in goals], gamma)
 
 
@@ -134,7 +134,7 @@ def _levels(game: AssistanceGame, p: ModelParams) -> dict[str, np.ndarray]:
 
 
 @lru_cache(maxsize=1 << 14)
-def _algorithm1(game: AssistanceGame, beta_r: float):
+def _algorithm1(game: AssistanceGame, beta_r: float) -> PPBRResult:
     return ppbr(game, beta_r)
 
 
@@ -306,7 +306,9 @@ def _why(model: str, label: str, off: bool) -> str:
     return f"{model} update on {label!r}"
 
 
-def make_robot(name: str, goals: Sequence[str], prior: Belief | Sequence[float], **options: Any):
+def make_robot(
+    name: str, goals: Sequence[str], prior: Belief | Sequence[float], **options: Any
+) -> Robot:
     """A robot model by name (see ROBOTS); options: beta_h, beta_r, convention, gamma,
     `true_goal` (oracle, required), `abstain_off_model` (default True)."""
     names, _ = goal_set(goals)

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> dict:
     t_goal = goal("T")
     dp = _timed(lambda: v_team((), t_goal), repeat, cold=True)
 
-    def pairs() -> object:
+    def pairs() -> dict:
         return all_pairs(4, 0.5, float("inf"), 1.0, "paper", 1.0)
 
     pairs_cold = _timed(pairs, repeat, cold=True)
