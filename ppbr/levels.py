@@ -65,7 +65,8 @@ def h2_policy(
     game: AssistanceGame, beta_h: float, beta_r: float, convention: str = "paper"
 ) -> np.ndarray:
     """π^H2(a^H | θ) ∝ exp(β^H Q^H2), shape (n_g, n_h)."""
-    return softmax(h2_values(game, beta_h, beta_r, convention), check_beta(beta_h), axis=1)
+    values = h2_values(game, beta_h, beta_r, convention)
+    return softmax(values, check_beta(beta_h, "beta_h"), axis=1)
 
 
 def r3_posterior(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ppbr.errors import GameError
 from ppbr.game import AssistanceGame
 
@@ -25,7 +27,7 @@ def paper_game(prior_t: float) -> AssistanceGame:
         goals=GOALS,
         human_actions=ACTIONS,
         robot_actions=(ACTIONS, ACTIONS),
-        q_team=[R_T, R_L],
-        q_h0=[H0_T, H0_L],
-        prior=[p, 1.0 - p],
+        q_team=np.array([R_T, R_L]),
+        q_h0=np.array([H0_T, H0_L]),
+        prior=np.array([p, 1.0 - p]),
     )
