@@ -3,8 +3,9 @@
 Two placements are the same action iff they give the same canonical successor. A label is the
 coarsest description that tells the state's actions apart: the kind (`place` for the first
 block, `up` on top of a block, `side` on the table), then where (`side@inline`, `side@corner`,
-`up@end`, ...), then a height (`up@end-z2`, `side@inline-h1`: the neighbour column's height),
-and last a rank `#k` among actions that are still alike (mirror-image placements).
+`up@end`, ...), then a height (`up@end-z2`, `side@inline-h1`: the neighbour column's height), then a
+hand (`left`/`right`: the turn from the neighbour's neighbour, which tells mirror images apart;
+the group has no flips), and last a rank `#k` among actions that are still alike.
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def actions(state: Iterable[Iterable[int]]) -> tuple[Action, ...]:
 def _actions(state: Canonical) -> tuple[Action, ...]:
     structure = frozenset(state)
     options = _successors(structure)
-    descriptors = [min(_describe(structure, c) for c in cells) for _, cells in options]
+    descriptors = [_action_descriptor(structure, cells) for _, cells in options]
     labels = _unique_labels(descriptors)
     return tuple(
         sorted(
@@ -94,11 +95,20 @@ def action_for_successor(
     return None
 
 
-def _unique_labels(descriptors: list[tuple[str, str, str]]) -> list[str]:
+def _action_descriptor(structure: Structure, cells: tuple[Cell, ...]) -> tuple[str, ...]:
+    """The smallest placement description; its hand only if all such placements agree
+    (an action realised both ways, e.g. an achiral successor, has no hand)."""
+    described = sorted(_describe(structure, c) for c in cells)
+    first = described[0]
+    hands = {d[3] for d in described if d[:3] == first[:3]}
+    return first if len(hands) == 1 else (*first[:3], "")
+
+
+def _unique_labels(descriptors: list[tuple[str, ...]]) -> list[str]:
     """Per action, the shortest descriptor prefix no other action shares, then a rank."""
     labels: list[str] = []
     for d in descriptors:
-        for depth in (1, 2, 3):
+        for depth in range(1, len(d) + 1):
             if sum(1 for e in descriptors if e[:depth] == d[:depth]) == 1:
                 labels.append(_render(d[:depth]))
                 break
@@ -116,17 +126,19 @@ def _render(parts: tuple[str, ...]) -> str:
     return kind + ("@" + "-".join(qualifiers) if qualifiers else "")
 
 
-def _describe(structure: Structure, cell: Cell) -> tuple[str, str, str]:
-    """(kind, where, height) of one placement, e.g. ("side", "inline", "h2")."""
+def _describe(structure: Structure, cell: Cell) -> tuple[str, str, str, str]:
+    """(kind, where, height, hand) of one placement, e.g. ("side", "corner", "h1", "left")."""
     if not structure:
-        return ("place", "", "")
+        return ("place", "", "", "")
     x, y, z = cell
     footprint = {(cx, cy) for cx, cy, _ in structure}
     if z > 0:
-        return ("up", _footprint_role(footprint, (x, y)), f"z{z}")
+        near = [(x + dx, y + dy) for dx, dy in HORIZONTAL if (x + dx, y + dy) in footprint]
+        hand = _hand(footprint, (x, y), near[0]) if len(near) == 1 else ""
+        return ("up", _footprint_role(footprint, (x, y)), f"z{z}", hand)
     touching = [(x + dx, y + dy) for dx, dy in HORIZONTAL if (x + dx, y + dy) in footprint]
     if len(touching) >= 2:
-        return ("side", f"fill{len(touching)}", "")
+        return ("side", f"fill{len(touching)}", "", "")
     nx, ny = touching[0]
     height = sum(1 for c in structure if c[:2] == (nx, ny))
     others = [(nx + dx, ny + dy) for dx, dy in HORIZONTAL if (nx + dx, ny + dy) in footprint]
@@ -136,7 +148,30 @@ def _describe(structure: Structure, cell: Cell) -> tuple[str, str, str]:
         where = "inline"
     else:
         where = "corner"
-    return ("side", where, f"h{height}")
+    return ("side", where, f"h{height}", _hand(footprint, (x, y), (nx, ny)))
+
+
+def _hand(footprint: set[tuple[int, int]], p: tuple[int, int], m: tuple[int, int]) -> str:
+    """`left`/`right`: the sign of the first turn met walking from p through m and straight on.
+
+    A yaw rotation keeps the sign and a mirror flips it, so it separates mirror images.
+    """
+    ux, uy = m[0] - p[0], m[1] - p[1]
+    prev, here = p, m
+    for _ in range(len(footprint)):
+        signs = set()
+        for dx, dy in HORIZONTAL:
+            k = (here[0] + dx, here[1] + dy)
+            cross = ux * dy - uy * dx
+            if k != prev and k in footprint and cross != 0:
+                signs.add(1 if cross > 0 else -1)
+        if signs:
+            return {1: "left", -1: "right"}.get(sum(signs), "")
+        ahead = (here[0] + ux, here[1] + uy)
+        if ahead not in footprint:
+            return ""
+        prev, here = here, ahead
+    return ""
 
 
 _ROLES = {0: "", 1: "end", 3: "tee", 4: "cross"}
