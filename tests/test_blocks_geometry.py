@@ -152,3 +152,22 @@ def test_structure_counts_under_the_spec_rules():
     names = library(4)
     assert len(names) == 15 and not any(name.startswith("n4-") for name in names)
     assert names["T"] == canonical(T) and names["L"] == canonical(L)
+
+
+def test_mirror_images_swap_left_and_right_labels():
+    swap = {"left": "right", "right": "left"}
+
+    def mirrored(cells):
+        return canonical({(-x, y, z) for x, y, z in cells})
+
+    chiral = 0
+    for size in range(4):
+        for state in enumerate_structures(size):
+            mirror = {a.successor: a.label for a in actions(mirrored(state))}
+            for action in actions(state):
+                expected = "-".join(swap.get(p, p) for p in action.label.split("-"))
+                assert mirror[mirrored(action.successor)] == expected
+                chiral += expected != action.label
+    assert chiral > 0  # some placements are mirror images of each other
+    labels = [a.label for a in actions(parse_state("0,0,0;0,0,1;1,0,0"))]
+    assert "side@corner-h1-left" in labels and "side@corner-h1-right" in labels
