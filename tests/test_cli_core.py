@@ -146,3 +146,21 @@ def test_analysis_report_on_any_game() -> None:
             assert REPORT_KEYS <= set(report)
             json.dumps(report, allow_nan=False)
             assert set(report["off_model"]) == set(game.human_actions)  # type: ignore[arg-type]
+
+
+def test_analysis_report_flags_off_model_actions() -> None:
+    from ppbr.game import AssistanceGame
+
+    game = AssistanceGame(
+        goals=("a", "b"),
+        human_actions=("x", "y", "w"),
+        robot_actions=(("p", "q"),) * 3,
+        q_team=[[[2.0, 0.0], [0.0, 1.0], [0.0, 0.0]], [[0.0, 1.0], [2.0, 0.0], [0.0, 0.0]]],
+        q_h0=[[1.0, 0.0, -1.0], [0.0, 1.0, -1.0]],
+        prior=[0.4, 0.6],
+    )
+    report = analysis_report(game)
+    assert report["off_model_r1"] == {"x": False, "y": False, "w": True}
+    assert report["off_model"]["w"] is True  # type: ignore[index]
+    # Equal regret under both goals and one optimal action each: the limit is the prior.
+    assert report["ioc_ceiling"]["w"] == pytest.approx({"a": 0.4, "b": 0.6})  # type: ignore[index]
