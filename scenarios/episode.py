@@ -61,7 +61,7 @@ class StepRecord:
     action: str | None  # the quotient action's label; None: abstained
     state_before: list[list[int]]
     state_after: list[list[int]]
-    decision: str  # "place" | "abstain"
+    decision: str  # "place" | "abstain" | "fault" (decided, but physics failed)
     r1_posterior: dict[str, float] | None = None
     r3_posterior: dict[str, float] | None = None
     belief: dict[str, float] | None = None
@@ -300,7 +300,7 @@ class Episode:
                         "ERROR")
         finally:
             placer_name = getattr(self, "_placer_name", placer_name)
-            self._close_outputs(turn, status)
+            self._close_outputs(turn, status, error)
         built = self._built_goal(turn.state)
         result = EpisodeResult(
             scenario=s.name,
@@ -358,9 +358,15 @@ class Episode:
             self._video = VideoWriter(self.video_path, world.model, camera="front34")
             self._overlay(self.scenario.prior_dict(), "starting", [])
 
-    def _close_outputs(self, turn: _Turn, status: str) -> None:
+    def _close_outputs(self, turn: _Turn, status: str, error: dict[str, str] | None) -> None:
         built = self._built_goal(turn.state)
-        outcome = f"{status}: built {built or 'no goal'} (true goal {self.scenario.true_goal})"
+        true_goal = self.scenario.true_goal
+        if error is not None:
+            outcome = f"stopped ({status}) at {error['where']}: {error['type']}"
+        elif built == true_goal:
+            outcome = f"built {built}: the human's goal"
+        else:
+            outcome = f"built {built or 'no goal'}: NOT the human's goal {true_goal}"
         try:
             if self._video is not None:
                 belief = next(
@@ -420,9 +426,12 @@ class Episode:
             wall = time.perf_counter()
             intent = human.act(before, dict(belief), rng)
             block = hand.next_block()
-            cell, error_mm = self._physical.place(
-                "human", block, intent, lambda b, p, y: hand.place(b, p, y)
-            )
+            try:
+                cell, error_mm = self._physical.place("human", block, intent, hand.place)
+            except Exception as exc:
+                self._fault_step(turn, "human", intent.label, block, wall, world, belief, None,
+                                 exc)
+                raise
             seen = action_for_successor(before, turn.state) if before else intent
             assert seen is not None  # _Physical.place checked it
             self._after_placement(turn, "human", seen.label, before, block, cell, error_mm,
@@ -442,15 +451,53 @@ class Episode:
             block, cell, error_mm = None, None, None
             if decision.action is not None:
                 block = _next_robot_block(world)
-                cell, error_mm = self._physical.place(
-                    "robot", block, decision.action, placer.place
-                )
+                try:
+                    cell, error_mm = self._physical.place(
+                        "robot", block, decision.action, placer.place
+                    )
+                except Exception as exc:
+                    self._fault_step(turn, "robot", decision.action.label, block, wall, world,
+                                     belief, decision, exc)
+                    raise
             label = decision.action.label if decision.action else None
             self._after_placement(
                 turn, "robot", label, after_human, block, cell, error_mm, wall, world,
                 belief=belief, decision=decision,
             )
         return placer.name
+
+    def _fault_step(
+        self,
+        turn: _Turn,
+        actor: str,
+        label: str,
+        block: str,
+        wall: float,
+        world: Any,
+        belief: dict[str, float],
+        decision: Any,
+        exc: BaseException,
+    ) -> None:
+        """The step that failed in physics: what was decided and why it did not happen."""
+        turn.steps.append(
+            StepRecord(
+                step=len(turn.steps),
+                actor=actor,
+                action=label,
+                state_before=_cells(turn.state),
+                state_after=_cells(turn.state),
+                decision="fault",
+                r1_posterior=_probabilities(decision.r1_posterior) if decision else None,
+                r3_posterior=_probabilities(decision.r3_posterior) if decision else None,
+                belief=dict(belief),
+                off_model=bool(decision.off_model) if decision else False,
+                reason=f"{type(exc).__name__}: {exc}",
+                block=block,
+                sim_time=float(world.time),
+                wall_s=time.perf_counter() - wall,
+            )
+        )
+        turn.actions.append(f"{actor}: {label} FAILED")
 
     def _after_placement(
         self,

@@ -13,6 +13,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from collections.abc import Mapping, Sequence  # noqa: E402
 from dataclasses import dataclass, field  # noqa: E402
+from functools import lru_cache  # noqa: E402
 from pathlib import Path  # noqa: E402
 from types import TracebackType  # noqa: E402
 from typing import Any  # noqa: E402
@@ -20,6 +21,7 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 
 WIDTH, HEIGHT, FPS = 640, 480, 30
+PANEL_WIDTH, BAR_WIDTH = 330, 160
 
 
 class VideoError(RuntimeError):
@@ -81,6 +83,7 @@ class Camera:
         self._renderer.close()
 
 
+@lru_cache(maxsize=8)
 def _font(size: int) -> Any:
     from PIL import ImageFont
 
@@ -93,7 +96,7 @@ def _font(size: int) -> Any:
 
 
 def draw_overlay(frame: np.ndarray, overlay: Overlay) -> np.ndarray:
-    """The frame with a translucent panel: title, belief bars per goal, last actions."""
+    """The frame with a translucent panel (bottom right): title, belief bars, last actions."""
     from PIL import Image, ImageDraw
 
     image = Image.fromarray(frame).convert("RGBA")
@@ -102,24 +105,27 @@ def draw_overlay(frame: np.ndarray, overlay: Overlay) -> np.ndarray:
     big, small = _font(18), _font(14)
     goals = list(overlay.belief)
     lines = list(overlay.actions)[-4:]
-    height = 40 + 24 * len(goals) + 18 * len(lines) + (18 if overlay.status else 0)
-    draw.rectangle([8, 8, 340, 8 + height], fill=(20, 20, 20, 170))
-    draw.text((16, 12), overlay.title, font=big, fill=(255, 255, 255, 255))
-    y = 40
+    height = 36 + 24 * len(goals) + 18 * len(lines) + (18 if overlay.status else 0)
+    # bottom-right corner: the emptiest part of the front34 view (table, no supplies)
+    left, top = image.size[0] - PANEL_WIDTH - 8, image.size[1] - height - 8
+    draw.rectangle([left, top, left + PANEL_WIDTH, top + height], fill=(20, 20, 20, 170))
+    draw.text((left + 8, top + 4), overlay.title, font=big, fill=(255, 255, 255, 255))
+    y = top + 32
+    x0 = left + 62
     for goal in goals:
         p = float(overlay.belief[goal])
         mark = " (true)" if goal == overlay.true_goal else ""
-        draw.text((16, y), f"b({goal})", font=small, fill=(230, 230, 230, 255))
-        draw.rectangle([70, y + 2, 230, y + 16], outline=(200, 200, 200, 255))
+        draw.text((left + 8, y), f"b({goal})", font=small, fill=(230, 230, 230, 255))
+        draw.rectangle([x0, y + 2, x0 + BAR_WIDTH, y + 16], outline=(200, 200, 200, 255))
         colour = (90, 200, 90, 255) if goal == overlay.true_goal else (220, 140, 60, 255)
-        draw.rectangle([70, y + 2, 70 + int(160 * p), y + 16], fill=colour)
-        draw.text((236, y), f"{p:.2f}{mark}", font=small, fill=(230, 230, 230, 255))
+        draw.rectangle([x0, y + 2, x0 + int(BAR_WIDTH * p), y + 16], fill=colour)
+        draw.text((x0 + BAR_WIDTH + 6, y), f"{p:.2f}{mark}", font=small, fill=(230, 230, 230, 255))
         y += 24
     for line in lines:
-        draw.text((16, y), line, font=small, fill=(210, 210, 255, 255))
+        draw.text((left + 8, y), line, font=small, fill=(210, 210, 255, 255))
         y += 18
     if overlay.status:
-        draw.text((16, y), overlay.status, font=small, fill=(255, 220, 120, 255))
+        draw.text((left + 8, y), overlay.status, font=small, fill=(255, 220, 120, 255))
     return np.asarray(Image.alpha_composite(image, panel).convert("RGB"))
 
 

@@ -49,19 +49,31 @@ def test_short_render_is_h264_640x480_30fps(tmp_path: Path) -> None:
     assert first.shape == (480, 640, 3)
     # the box falls: the picture changes below the overlay panel
     assert np.abs(first[200:].astype(int) - last[200:].astype(int)).mean() > 1.0
-    # the overlay panel is dark and the belief bar of the true goal is green
-    assert first[20:30, 320:330].mean() < 80
-    bar = first[42:56, 72:100].astype(int)
-    assert bar[..., 1].mean() > bar[..., 0].mean() + 50
+    # the true goal's belief bar is green, 0.25 of the bar's width
+    assert _bar_width(first, _green) == pytest.approx(0.25 * video.BAR_WIDTH, abs=3)
+
+
+def _orange(img: np.ndarray) -> np.ndarray:
+    return (img[..., 0] > 180) & (img[..., 1] > 100) & (img[..., 1] < 170) & (img[..., 2] < 100)
+
+
+def _green(img: np.ndarray) -> np.ndarray:
+    return (img[..., 1] > 160) & (img[..., 0] < 130) & (img[..., 2] < 130)
+
+
+def _bar_width(img: np.ndarray, colour) -> int:
+    """The longest run of a bar colour in any row: the bar's filled width in pixels."""
+    return int(colour(img.astype(int)).sum(axis=1).max())
 
 
 def test_overlay_draws_bars_proportional_to_belief() -> None:
     blank = np.full((480, 640, 3), 255, dtype=np.uint8)
     for p in (0.1, 0.5, 0.9):
         framed = video.draw_overlay(blank, video.Overlay("x", {"T": p, "L": 1 - p}))
-        row = framed[49, 60:240].astype(int)  # through the middle of the first bar
-        orange = (row[:, 0] > 180) & (row[:, 1] < 170) & (row[:, 2] < 100)
-        assert int(orange.sum()) == pytest.approx(160 * p, abs=2)
+        rows = _orange(framed.astype(int)).sum(axis=1)
+        filled = rows[rows > 0]
+        assert filled.max() == pytest.approx(video.BAR_WIDTH * max(p, 1 - p), abs=2)
+        assert filled.min() == pytest.approx(video.BAR_WIDTH * min(p, 1 - p), abs=2)
 
 
 def test_missing_camera_is_a_clear_error() -> None:
