@@ -3,22 +3,26 @@
     The block-building world: a table, twelve 5 cm cubes in two supply rows, the human's
     kinematic hand and the arm (arm.xml). Layout: docs/ARCHITECTURE.md, "Scene layout".
 
-    Physics settings, chosen by measurement on this scene (see sim/world.py and the model test):
-    - timestep 2 ms: at 5 ms a cube dropped 2 mm onto another one rattles and a friction grasp
-      by box pads loses its hold; 2 ms keeps both still and the whole scene still runs far
-      above 10x real time.
-    - Newton solver, few iterations: the scene has at most a few dozen contacts; Newton
-      converges in 2-4 iterations here, so 30 is a cap that is never the bottleneck.
-    - elliptic cones with impratio 10: friction grasps that do not creep (NOTES.md); with
-      pyramidal cones a stacked cube slides off its neighbour by a millimetre when released.
+    Physics settings, measured on this scene with the human's hand building a six-block
+    structure (six random anchors; tests/test_hand.py and tests/test_world.py check the errors
+    and the real-time factor):
+    - sleep enabled: resting cubes leave the pipeline. CPU real-time factor 32-42 with it,
+      8 without (same placement errors, 0.13 mm median either way). Contacts and the hand's
+      weld wake sleeping cubes (MuJoCo docs, "Sleeping islands").
+    - timestep 2 ms, as arm.xml asks for its friction grasps. The hand alone would also place
+      within 0.7 mm at 4-5 ms (neighbours move 0.05 mm), so 2 ms is for the robot.
+    - Newton solver: CG left stacked cubes 13-35 mm off and knocked one off the table.
+      Newton needs few iterations here (5 gave identical results); 20 is a cap.
+    - elliptic cones with impratio 10, as NOTES.md and arm.xml ask for friction grasps
+      (pyramidal or impratio 1 place the hand's cubes equally well).
     - implicitfast integrator: damping of the arm's position servos is integrated implicitly.
   -->
   <include file="arm.xml"/>
 
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="30"
-          ls_iterations="20" tolerance="1e-10" cone="elliptic" impratio="10">
+  <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="20"
+          ls_iterations="20" cone="elliptic" impratio="10">
     <flag sleep="enable"/>
   </option>
 
@@ -59,10 +63,11 @@
       <!--
         A 0.1 kg cube on the 5 cm lattice. Its box is 49.8 mm: with exactly 50 mm, a cube
         lowered into the cell beside another one touches it at zero distance and pushed it
-        by 1.4-9.6 mm and up to 10 degrees (measured, seed 0 of tests/test_hand.py); with a
-        0.2 mm clearance neighbours move less than 0.05 mm, and a stack of three stands
-        only 0.4 mm lower than the lattice. condim 4 adds torsional friction so a cube set
-        on another does not spin; solref 0.005 (above 2 timesteps) stiffens the contact.
+        by 1.4-9.6 mm and up to 10 degrees (measured with the hand); with a 0.2 mm
+        clearance neighbours move less than 0.05 mm. solref 0.005 (above 2 timesteps)
+        stiffens the contact: the top of a stack of three rests 0.61 mm below its lattice
+        point (0.5 mm of it from the clearance) against 1.03 mm with the default 0.02.
+        condim 4 adds torsional friction, so that a cube resists spinning on another.
       -->
       <geom type="box" size="0.0249 0.0249 0.0249" mass="0.1" condim="4"
             friction="1 0.005 0.0001" solref="0.005 1" solimp="0.95 0.99 0.001"
