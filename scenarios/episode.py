@@ -392,7 +392,7 @@ class Episode:
         seen = perceive(world, frame, near=anchor_xy) if frame is None else perceive(world, frame)
         if seen.faults:
             turn.faults.extend(
-                {"turn": len(turn.steps), "block": b, "fault": f} for b, f in seen.faults.items()
+                {"step": len(turn.steps), "block": b, "fault": f} for b, f in seen.faults.items()
             )
             raise PerceptionFault(
                 "perception faults: "

@@ -1,0 +1,138 @@
+"""Physical episodes against the symbolic world: same actions, states and beliefs per step."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import json  # noqa: E402
+from collections import defaultdict  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import rerun as rr  # noqa: E402
+
+from scenarios import episode, scenario, symbolic  # noqa: E402
+from scenarios.scenario import Scenario  # noqa: E402
+
+
+def _symbolic(s: Scenario) -> symbolic.EpisodeResult:
+    return symbolic.run_episode(
+        s.goals, s.true_goal, s.prior_dict(), s.human, s.robot, seed=s.seed,
+        human_options=dict(s.human_options), robot_options=dict(s.robot_options),
+        beta_h=s.beta_h, beta_r=s.beta_r, convention=s.convention, gamma=s.gamma,
+    )
+
+
+def _assert_agrees(physical: episode.EpisodeResult, sym: symbolic.EpisodeResult) -> None:
+    assert len(physical.steps) == len(sym.steps)
+    for p, q in zip(physical.steps, sym.steps, strict=True):
+        assert (p.actor, p.action) == (q.actor, q.action), f"step {q.step}"
+        assert [tuple(c) for c in p.state_after] == list(q.state_after), f"step {q.step}"
+        if q.actor == "robot":
+            for mine, theirs in ((p.r1_posterior, q.r1_posterior),
+                                 (p.r3_posterior, q.r3_posterior), (p.belief, q.belief)):
+                assert mine is not None and theirs is not None
+                assert mine.keys() == theirs.keys()
+                for goal in theirs:
+                    assert mine[goal] == pytest.approx(theirs[goal], abs=1e-12)
+            assert p.off_model == q.off_model
+    assert [tuple(c) for c in physical.final_state] == list(sym.final)
+    assert physical.built_goal == sym.built_goal
+    assert physical.success == sym.success
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("robot", "built"), [("ioc", "L"), ("ppbr", "T")])
+def test_corrigibility_in_physics(robot: str, built: str) -> None:
+    s = scenario.load("corrigibility").with_overrides(robot=robot)
+    result = episode.run_episode(s)
+    assert result.status == "ok", result.error
+    assert result.robot_placer == "planner"
+    assert result.built_goal == built
+    assert result.success == (built == "T")
+    # the paper's path: the robot's first block goes up (PartialUp), the human then signals
+    assert [st.action for st in result.steps][:3] == ["place", "up", "side"]
+    ioc_ceiling = 2 * 0.2 / (1 + 0.2)  # Lemma 2 at PartialUp
+    assert result.steps[3].r1_posterior["T"] == pytest.approx(ioc_ceiling, abs=1e-12)
+    assert result.steps[3].r3_posterior["T"] == pytest.approx(1.0, abs=1e-12)
+    for step in result.steps:
+        if step.placement_error_mm is not None:
+            assert step.placement_error_mm < 0.2 * 50.0  # within the perception tolerance
+    _assert_agrees(result, _symbolic(s))
+
+
+@pytest.mark.slow
+def test_off_model_human_action_makes_the_robot_abstain() -> None:
+    s = replace(
+        scenario.load("corrigibility").with_overrides(robot="ioc", human="scripted", seed=2),
+        human_options={"script": ["place", "side@corner", "side@inline-h1"]},
+    )
+    result = episode.run_episode(s)
+    assert result.status == "ok", result.error
+    abstained = [st for st in result.steps if st.decision == "abstain"]
+    assert len(abstained) == 1 and abstained[0].off_model
+    assert "off-model" in abstained[0].reason
+    _assert_agrees(result, _symbolic(s))
+
+
+class _FailingPlacer:
+    name = "failing"
+
+    def __init__(self, exc: Exception) -> None:
+        self.exc = exc
+
+    def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> None:
+        raise self.exc
+
+
+class _OffLatticePlacer:
+    """Puts the robot's block 1.5 cm off its cell: perception must report it."""
+
+    name = "off-lattice"
+
+    def __init__(self, world) -> None:
+        self.world = world
+
+    def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> None:
+        self.world.set_block_pose(block_id, np.asarray(target_pos) + [0.015, 0.0, 0.0])
+        self.world.settle(1.0)
+
+
+def _chunks(path: Path) -> dict[str, int]:
+    rows: dict[str, int] = defaultdict(int)
+    for chunk in rr.chunk.RrdReader(path).stream():
+        if not chunk.is_static:
+            rows[chunk.entity_path] += chunk.num_rows
+    return rows
+
+
+def test_planner_failure_leaves_readable_records(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from planner.errors import GraspLost
+
+    monkeypatch.setattr(episode, "make_placer", lambda world: _FailingPlacer(GraspLost("slip")))
+    s = scenario.load("corrigibility").with_overrides(robot="ppbr")
+    result = episode.run_episode(s, rrd_path=tmp_path / "ppbr.rrd")
+    assert result.status == "fault" and not result.success
+    assert result.error == {"where": "step 1 (robot)", "type": "GraspLost", "message": "slip"}
+    last = result.steps[-1]
+    assert (last.actor, last.action, last.decision) == ("robot", "up", "fault")
+    assert "GraspLost" in last.reason
+    json.dumps(result.to_json())  # JSON-able
+    rows = _chunks(tmp_path / "ppbr.rrd")
+    assert rows["/log"] >= 3 and rows["/belief/r3/T"] == 1
+    assert rows["/world/bodies/cube_h0"] > 100  # the human's placement was recorded
+
+
+def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(episode, "make_placer", _OffLatticePlacer)
+    s = scenario.load("corrigibility").with_overrides(robot="ioc")
+    result = episode.run_episode(s)
+    assert result.status == "fault"
+    assert result.error is not None and result.error["type"] == "PerceptionFault"
+    assert result.faults == [{"step": 1, "block": "cube_r0", "fault": "off-lattice"}]
