@@ -18,7 +18,8 @@
     elliptic cones; impratio 10 makes the friction constraints stiff relative to the normal
     ones so a held cube creeps by well under a millimetre per second instead of sliding.
   -->
-  <option timestep="0.002" cone="elliptic" impratio="10" integrator="implicitfast"/>
+  <option timestep="0.002" cone="elliptic" impratio="10" integrator="implicitfast"
+          noslip_iterations="3"/>
 
   <default>
     <default class="arm">

@@ -50,3 +50,17 @@ def free_squeeze_angles(
 def closest(angles: Sequence[float], preferred: float) -> float:
     """The angle nearest `preferred` (mod 2 pi)."""
     return min(angles, key=lambda a: abs(wrap(a - preferred)))
+
+
+def away_from_neighbours(
+    center: np.ndarray, others: Sequence[np.ndarray], edge: float
+) -> np.ndarray:
+    """Unit horizontal vector pointing away from the face neighbours in the cube's layer, or
+    zero when there are none (or they surround it symmetrically)."""
+    push = np.zeros(3)
+    for other in others:
+        d = np.asarray(center) - np.asarray(other)
+        if abs(d[2]) < edge / 2 and np.linalg.norm(d[:2]) < 1.2 * edge:
+            push[:2] += d[:2] / np.linalg.norm(d[:2])
+    norm = np.linalg.norm(push)
+    return push / norm if norm > 1e-6 else push

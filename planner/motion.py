@@ -19,6 +19,13 @@ class Mover:
     def __init__(self, world: World) -> None:
         self.world = world
         self.index = ArmIndex.of(world.model)
+        model = world.model
+        # A position servo with damping kv (plus the joint's own damping) settles to a lag of
+        # (kv + damping) / kp times the joint speed; leading the target by that much removes
+        # it (without the lead the tool trails a 5 cm/s descent by about 3 mm).
+        kp = model.actuator_gainprm[self.index.actuators, 0]
+        kv = -model.actuator_biasprm[self.index.actuators, 2]
+        self.lead = (kv + model.dof_damping[self.index.dof]) / kp
         self.physics_wall: float = 0.0  # wall-clock seconds spent inside mj_step
         self.physics_sim: float = 0.0  # simulated seconds advanced
 
@@ -40,10 +47,14 @@ class Mover:
         """Track a joint path, updating the servo targets at 100 Hz."""
         dt = CONTROL_STEPS * self.world.timestep
         t = 0.0
+        ctrl = self.world.data.ctrl
         while t < path.duration:
+            q_now = path.at(t)
             t += dt
-            self.world.data.ctrl[self.index.actuators] = path.at(t)
+            q_next = path.at(t)
+            ctrl[self.index.actuators] = q_next + self.lead * (q_next - q_now) / dt
             self._step(CONTROL_STEPS)
+        ctrl[self.index.actuators] = path.end
 
     def wait(self, seconds: float) -> None:
         """Hold the current targets."""

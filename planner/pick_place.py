@@ -21,7 +21,12 @@ from planner.errors import (
     PlannerError,
     UnreachableTarget,
 )
-from planner.grasp import closest, free_squeeze_angles, natural_squeeze
+from planner.grasp import (
+    away_from_neighbours,
+    closest,
+    free_squeeze_angles,
+    natural_squeeze,
+)
 from planner.ik import ArmIk, IkStats, Obstacle
 from planner.motion import Mover
 from planner.poses import QUARTER, quat_tilt, quat_yaw, tool_squeeze_angle, wrap, yaw_error
@@ -37,8 +42,8 @@ class PlaceSettings:
 
     travel_clearance: float = 0.04  # held cube's bottom above the tallest block in transit
     approach_height: float = 0.04  # held cube's bottom above its target while aligning
-    release_gap: float = 0.0015  # held cube's bottom above its support when let go
-    side_gap: float = 0.0  # extra distance kept from a neighbour in the same layer
+    release_gap: float = 0.0  # held cube's bottom above its support when let go
+    side_gap: float = 0.003  # distance kept from same-layer neighbours while lowering
     pregrasp_height: float = 0.06  # tool above the cube before descending on it
     corrections: int = 2  # measurements of the held cube just above the target
     correction_tolerance: float = 3e-4  # stop correcting below this position error
@@ -164,16 +169,21 @@ class PickPlace:
             raise GraspLost(f"{block_id} slipped {np.linalg.norm(offset) * 1e3:.0f} mm in the lift")
         grip_yaw = yaw_error(quat_yaw(world.block_pose(block_id)[1]), tool.squeeze)
         place_squeeze = closest(place_angles, natural_squeeze(target_pos)) - grip_yaw
-        above_target = ToolPose(target_pos - offset, place_squeeze).at_height(travel_z)
-        tool = self._move(mover, tool, above_target)
+        # A cube lowered flush against a neighbour catches on it and turns in the grasp, so
+        # it comes down `side_gap` away from its same-layer neighbours and slides in at the
+        # bottom; it is aligned (from its measured pose) above the structure and again there.
+        standoff = s.side_gap * away_from_neighbours(target_pos, others, BLOCK_EDGE)
+        high = target_pos + standoff
+        high[2] = travel_z + offset[2]
+        tool = self._move(mover, tool, ToolPose(high - offset, place_squeeze))
         self._check_held(world, idx, block_id)
-        # Align above the structure, lower straight down, align again just above the support.
-        high = np.array([target_pos[0], target_pos[1], travel_z + offset[2]])
         tool = self._correct(world, mover, tool, block_id, high, target_yaw, 1)
-        release_pos = target_pos + [0, 0, s.release_gap]
-        offset = self._held_offset(world, idx, block_id)
-        tool = self._move(mover, tool, ToolPose(release_pos - offset, tool.squeeze), s.fine_speed)
-        tool = self._correct(world, mover, tool, block_id, release_pos, target_yaw, s.corrections)
+        low = target_pos + standoff + [0, 0, s.release_gap]
+        tool = self._move(mover, tool, tool.moved(low - high), s.fine_speed)
+        tool = self._correct(world, mover, tool, block_id, low, target_yaw, s.corrections)
+        if np.any(standoff):
+            tool = self._move(mover, tool, tool.moved(-standoff), s.fine_speed)
+            mover.converge()
         self._check_held(world, idx, block_id)
         # Release and retreat.
         mover.jaws(idx.jaw(world.data) + s.open_travel, 0.2)
@@ -198,6 +208,8 @@ class PickPlace:
             mover.converge()
             pos, quat = world.block_pose(block_id)
             error = pos - goal
+            if np.linalg.norm(error) > self.settings.slip_limit:
+                raise GraspLost(f"{block_id} is {np.linalg.norm(error) * 1e3:.0f} mm off course")
             yaw_err = yaw_error(quat_yaw(quat), goal_yaw)
             if np.linalg.norm(error) < self.settings.correction_tolerance and abs(yaw_err) < 2e-3:
                 break
