@@ -176,7 +176,9 @@ def test_r3_finite_beta_h_converges_to_the_inf_path(
         for beta_h in (1e3, 1e4, 1e5, 1e6)
     ]
     assert errors[-1] < 1e-9
-    assert errors[-1] <= errors[0] + 1e-12
+    # Monotone down to the float floor: log-likelihoods of size β^H·|Q| carry a rounding
+    # error of about β^H·ε, i.e. ~2e-10 at β^H = 1e6.
+    assert errors[-1] <= errors[0] + 1e6 * np.finfo(float).eps
 
 
 @SETTINGS
