@@ -155,8 +155,10 @@
     </body>
 
     <!-- Cameras for the demo video. -->
-    <camera name="front34" mode="targetbody" target="table" pos="1.25 -0.75 0.75"/>
-    <camera name="top" pos="0.5 0 1.35" xyaxes="0 -1 0 1 0 0"/>
+    <!-- front34: from the front right of the arm, aimed at (0.4, 0, 0.2); top: x up. -->
+    <camera name="front34" pos="1.75 -1.1 1.15" xyaxes="0.632 0.775 0 -0.371 0.303 0.878"
+            fovy="40"/>
+    <camera name="top" pos="0.45 0 1.6" xyaxes="0 -1 0 1 0 0" fovy="40"/>
   </worldbody>
 
   <equality>
