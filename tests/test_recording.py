@@ -142,3 +142,31 @@ def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
     _, texts = _column(chunks, "/log", "TextLog:text")
     _, levels = _column(chunks, "/log", "TextLog:level")
     assert "boom" in texts[-1] and levels[-1] == "ERROR"
+
+
+@pytest.mark.slow
+def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
+    from scenarios import episode, scenario
+
+    path = tmp_path / "ppbr.rrd"
+    s = scenario.load("corrigibility").with_overrides(robot="ppbr")
+    result = episode.run_episode(s, rrd_path=path)
+    assert result.status == "ok", result.error
+    chunks = _chunks(path)
+    steps = round(result.sim_seconds / 0.002)
+    for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
+        assert _rows(chunks, f"/world/bodies/{body}") == pytest.approx(steps, abs=2)
+    static = {entity for entity, is_static in chunks if is_static}
+    assert "/world/bodies/cube_h0/cube_h0" in static
+    assert len([e for e in static if e.startswith("/world/bodies/")]) > 30
+    robot_turns = sum(st.actor == "robot" for st in result.steps)
+    assert _rows(chunks, "/belief/r1/T") == robot_turns == 2
+    assert _rows(chunks, "/belief/r3/L") == robot_turns
+    assert _rows(chunks, "/symbolic/cells") == len(result.steps) == 4
+    assert _rows(chunks, "/camera/image") >= steps // 250 - 1
+    _, texts = _column(chunks, "/log", "TextLog:text")
+    assert any("side@inline-h2" in t for t in texts)
+    assert "built T" in texts[-1]
+    # the last recorded beliefs are PPBR's after the human's signal: T for sure
+    _, r3 = _column(chunks, "/belief/r3/T", "Scalars:scalars")
+    assert r3[-1] == pytest.approx(1.0)

@@ -80,3 +80,22 @@ def test_missing_camera_is_a_clear_error() -> None:
     model = mujoco.MjModel.from_xml_string(TINY)
     with pytest.raises(video.VideoError, match="no camera named 'front34'"):
         video.Camera(model, "front34")
+
+
+def test_scene_cameras_render_the_table(tmp_path: Path) -> None:
+    from sim.world import World
+
+    world = World.load()
+    for name in ("front34", "top"):
+        camera = video.Camera(world.model, name)
+        frame = camera.render(world.data)
+        camera.close()
+        assert frame.shape == (480, 640, 3)
+        assert frame.std() > 10  # a scene, not a blank buffer
+    with video.VideoWriter(tmp_path / "scene.mp4", world.model) as writer:
+        start = world.time
+        while world.time < start + 0.2:
+            world.step(1)
+            writer.maybe_capture(world.data)
+    assert writer.frames == 6
+    assert (tmp_path / "scene.mp4").stat().st_size > 1000
