@@ -15,7 +15,7 @@ import numpy as np
 from ppbr.blocks import Cell
 from sim.errors import HandError, PlacementFailed
 from sim.perception import LatticeFrame, fold_quarter, upright
-from sim.world import SettleResult, World, yaw_quat
+from sim.world import TABLE_BOUNDS, TABLE_Z, SettleResult, World, yaw_quat
 
 HAND_BODY = "hand"
 GRIP_PREFIX = "hand_grip_"
@@ -137,6 +137,8 @@ class Hand:
             raise HandError(f"the hand already holds {held}")
         cube_pos = np.asarray(cube_pos, dtype=float)
         edge = world.block_edge(block_id)
+        if not TABLE_BOUNDS.contains(cube_pos) or cube_pos[2] < TABLE_Z + edge / 2.0 - 1e-3:
+            raise HandError(f"{cube_pos} is not above the table (x, y in {TABLE_BOUNDS})")
         start, start_quat = world.block_pose(block_id)
         _, start_yaw = upright(start_quat)
         yaw = start_yaw + fold_quarter(cube_yaw - start_yaw)
@@ -184,10 +186,10 @@ class Hand:
         pos0, quat0 = self.pose
         yaw0 = _yaw_of_z_quat(quat0)
         yaw1 = yaw0 if yaw is None else yaw
-        duration = max(
-            np.linalg.norm(goal - pos0) / cfg.speed, abs(yaw1 - yaw0) / cfg.yaw_rate, 2 * dt
-        )
-        s = np.arange(1, int(np.ceil(duration / dt)) + 1) / np.ceil(duration / dt)
+        distance = float(np.linalg.norm(goal - pos0))
+        duration = max(distance / cfg.speed, abs(yaw1 - yaw0) / cfg.yaw_rate, 2.0 * dt)
+        n = int(np.ceil(duration / dt))
+        s = np.arange(1, n + 1) / n
         blend = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
         positions = pos0 + blend[:, None] * (goal - pos0)
         half = (yaw0 + blend * (yaw1 - yaw0)) / 2.0
@@ -225,7 +227,9 @@ class Hand:
         world.model.eq_data[eq, 11] = 0.0
         world.data.eq_active[eq] = 1
 
-    def _hand_for(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> tuple:
+    def _hand_for(
+        self, block_id: str, cube_pos: np.ndarray, cube_yaw: float
+    ) -> tuple[np.ndarray, float]:
         """The hand pose that puts the held cube's centre at `cube_pos` with `cube_yaw`."""
         eq = self._welds[block_id]
         rel_pos = self.world.model.eq_data[eq, 3:6]

@@ -103,3 +103,13 @@ def test_supply_runs_out(world: World) -> None:
         world.set_block_pose(f"cube_h{i}", np.array([0.3 + 0.08 * i, 0.0, 0.025]))
     with pytest.raises(HandError, match="empty"):
         hand.next_block()
+
+
+def test_refuses_targets_off_the_table(world: World) -> None:
+    world.reset(0)
+    hand = Hand(world)
+    with pytest.raises(HandError, match="not above the table"):
+        hand.place("cube_h0", np.array([1.5, 0.0, 0.025]), 0.0)
+    with pytest.raises(HandError, match="not above the table"):
+        hand.place("cube_h0", np.array([0.5, 0.0, -0.1]), 0.0)
+    assert hand.held() is None
