@@ -154,8 +154,9 @@ class ArmIk:
         self.configuration.update(np.asarray(q_start, dtype=float))
         dt = 0.05
         pos_err = rot_err = np.inf
-        iteration = 0
-        for iteration in range(1, self.max_iterations + 1):
+        iterations = 0
+        while iterations < self.max_iterations:
+            iterations += 1
             velocity = mink.solve_ik(
                 self.configuration, [self.frame, self.posture], dt, "daqp", damping=1e-6,
                 limits=self.limits,
@@ -170,6 +171,6 @@ class ArmIk:
         if pos_err >= self.position_tolerance or rot_err >= self.rotation_tolerance:
             raise UnreachableTarget(
                 f"IK stalled {pos_err * 1e3:.1f} mm / {np.degrees(rot_err):.2f} deg from "
-                f"tool target {np.round(position, 4).tolist()} after {iteration} iterations"
+                f"tool target {np.round(position, 4).tolist()} after {iterations} iterations"
             )
-        return IkSolution(self.configuration.q, pos_err, rot_err, iteration, elapsed)
+        return IkSolution(self.configuration.q, pos_err, rot_err, iterations, elapsed)

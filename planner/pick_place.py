@@ -54,6 +54,7 @@ class PlaceSettings:
     slip_limit: float = 0.01  # held cube farther than this from where it was: grasp lost
     miss_limit: float = 0.2 * BLOCK_EDGE  # SPEC 3: farther than this, not on its cell
     miss_yaw: float = math.radians(10.0)
+    park: bool = True  # return to the ready pose after each placement, clear of the human
 
 
 @dataclass(frozen=True)
@@ -90,28 +91,50 @@ class PickPlace:
         mover = Mover(world)
         before = self._structure_poses(world, exclude=block_id)
         try:
-            for attempt in (1, 2):
-                try:
-                    self._attempt(world, mover, block_id, target_pos, target_yaw)
-                    break
-                except (GraspLost, PlacementMissed):
-                    if attempt == 2:
-                        raise
-                    self._let_go(world, mover)
-                    _, quat = world.block_pose(block_id)
-                    if quat_tilt(quat) > TILT_LIMIT:
-                        raise BlockFell(f"{block_id} toppled; cannot grasp it again") from None
+            attempt = self._place_with_retry(world, mover, block_id, target_pos, target_yaw)
             pos, quat = world.block_pose(block_id)
-            return PlaceResult(
+            result = PlaceResult(
                 block_id=block_id,
                 position_error=float(np.linalg.norm(pos - target_pos)),
                 yaw_error=abs(yaw_error(quat_yaw(quat), target_yaw)),
                 others_moved=self._moved(world, before),
                 attempts=attempt,
             )
+            if self.settings.park:
+                self._home(world, mover)
+            return result
+        except PlannerError:
+            # Leave the arm out of the way (the human's hand works there next), then report.
+            if self.settings.park:
+                self._recover(world, mover)
+            raise
         finally:
             self.physics_wall += mover.physics_wall
             self.physics_sim += mover.physics_sim
+
+    def _place_with_retry(
+        self, world: World, mover: Mover, block_id: str, target_pos: np.ndarray, target_yaw: float
+    ) -> int:
+        """Run one attempt, and a second from a fresh grasp; returns the attempts used."""
+        try:
+            self._attempt(world, mover, block_id, target_pos, target_yaw)
+            return 1
+        except (GraspLost, PlacementMissed):
+            self._let_go(world, mover)
+            world.settle(max_time=2.0)
+            _, quat = world.block_pose(block_id)
+            if quat_tilt(quat) > TILT_LIMIT:
+                raise BlockFell(f"{block_id} toppled; cannot grasp it again") from None
+        self._attempt(world, mover, block_id, target_pos, target_yaw)
+        return 2
+
+    def _recover(self, world: World, mover: Mover) -> None:
+        """Best effort after a failure: open the jaws, back off and go home."""
+        try:
+            self._let_go(world, mover)
+            self._home(world, mover)
+        except PlannerError:
+            mover.jaws(GRIPPER_OPEN, 0.2)  # the caller gets the first error, not this one
 
     def go_home(self, world: World) -> None:
         """Return the tool to the ready pose high above the table, jaws open."""
@@ -225,7 +248,8 @@ class PickPlace:
         mover.jaws(GRIPPER_OPEN, 0.2)
         tool = self._tool_now(world, mover.index)
         up = max(tool.pos[2] + 0.06, self._travel_height(world, None, tool.pos))
-        self._move(mover, self._commanded_tool(mover), tool.at_height(up), 2 * self.settings.fine_speed)
+        lift_speed = 2 * self.settings.fine_speed
+        self._move(mover, self._commanded_tool(mover), tool.at_height(up), lift_speed)
 
     def _home(self, world: World, mover: Mover) -> None:
         home_pos, home_rot = self.ik.forward(HOME_Q)

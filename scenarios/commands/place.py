@@ -1,0 +1,253 @@
+"""`ppbr-sim place`: randomized pick-and-place trials, each checked through the perception shim.
+
+A trial puts an anchor at a random pose in the workspace; the robot then places an `up` block
+(on a random column) and a `side` block (against a random face), and the human's hand places
+one more, in random order. After every placement the perception shim must report no fault and
+the canonical state of the cells placed so far.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+Cell = tuple[int, int, int]
+FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
+MAX_HEIGHT = 3  # blocks per column
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser(
+        "place",
+        help="randomized robot pick-and-place trials, checked through perception",
+        description="Run N randomized trials: an anchor at a random pose and yaw on the table, "
+        "then robot 'up' and 'side' placements on random faces and a placement by the "
+        "human's hand, each checked through the perception shim. Reports the success rate, "
+        "position and yaw errors after settling, the physics real-time factor and IK times.",
+    )
+    parser.add_argument("--trials", type=int, default=20, help="number of trials (default 20)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=_run)
+
+
+@dataclass
+class Tally:
+    """What the trials measured, accumulated."""
+
+    successes: int = 0
+    position_errors: list[float] = field(default_factory=list)  # metres, robot placements
+    yaw_errors: list[float] = field(default_factory=list)  # radians
+    failures: list[str] = field(default_factory=list)
+    sim_time: float = 0.0
+    physics_wall: float = 0.0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from scenarios.cli import CliError
+
+    if args.trials < 1:
+        raise CliError(f"--trials must be at least 1, got {args.trials}")
+    outcome = run_trials(args.trials, args.seed, progress=_stderr)
+    if args.json:
+        print(json.dumps(outcome.to_json(), indent=2))
+    else:
+        _print_table(outcome)
+    return 0
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def run_trials(
+    trials: int, seed: int, progress: Callable[[str], None] | None = None
+) -> Outcome:
+    """Run the trials on a fresh world."""
+    from planner.pick_place import PickPlace
+    from sim.hand import Hand
+    from sim.world import World
+
+    world = World.load()
+    tally = Tally()
+    _time_physics(world, tally)
+    planner = PickPlace()
+    hand = Hand(world)
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    for trial in range(trials):
+        world.reset(seed * 100_003 + trial)
+        problem = run_trial(world, planner, hand, rng, tally)
+        if problem is None:
+            tally.successes += 1
+        else:
+            tally.failures.append(f"trial {trial}: {problem}")
+        if progress is not None:
+            errs = tally.position_errors
+            progress(
+                f"trial {trial + 1}/{trials}: {'ok' if problem is None else problem}"
+                f" (successes {tally.successes}, median error "
+                f"{np.median(errs) * 1e3 if errs else float('nan'):.2f} mm)"
+            )
+    wall = time.perf_counter() - start
+    return Outcome(
+        trials=trials,
+        successes=tally.successes,
+        position_errors_mm=tuple(e * 1e3 for e in tally.position_errors),
+        yaw_errors_deg=tuple(math.degrees(e) for e in tally.yaw_errors),
+        physics_rtf=tally.sim_time / tally.physics_wall if tally.physics_wall else 0.0,
+        end_to_end_rtf=tally.sim_time / wall if wall else 0.0,
+        ik_solve_ms=tuple(planner.ik_stats.solve_ms),
+        failures=tuple(tally.failures),
+    )
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Everything the trials measured."""
+
+    trials: int
+    successes: int
+    position_errors_mm: tuple[float, ...]
+    yaw_errors_deg: tuple[float, ...]
+    physics_rtf: float  # simulated time / wall time spent in mj_step
+    end_to_end_rtf: float  # simulated time / wall time of the whole run
+    ik_solve_ms: tuple[float, ...]
+    failures: tuple[str, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """The report with exactly the keys issue 4 lists."""
+        pos = _stats(self.position_errors_mm)
+        yaw = _stats(self.yaw_errors_deg)
+        ik = np.asarray(self.ik_solve_ms) if self.ik_solve_ms else np.array([np.nan])
+        return {
+            "trials": self.trials,
+            "success_rate": self.successes / self.trials,
+            "position_error_mm": pos,
+            "yaw_error_deg": yaw,
+            "real_time_factor": self.physics_rtf,
+            "ik_solve_ms": {"median": float(np.median(ik)), "p99": float(np.percentile(ik, 99))},
+        }
+
+
+def _stats(values: tuple[float, ...]) -> dict[str, float]:
+    if not values:
+        return {"median": math.nan, "max": math.nan}
+    return {"median": float(np.median(values)), "max": float(np.max(values))}
+
+
+def _time_physics(world: Any, tally: Tally) -> None:
+    """Count simulated time and the wall time spent stepping, for every step of the world."""
+    step = world.step
+
+    def timed_step(n: int = 1) -> None:
+        t0 = time.perf_counter()
+        step(n)
+        tally.physics_wall += time.perf_counter() - t0
+        tally.sim_time += n * world.timestep
+
+    world.step = timed_step
+
+
+def run_trial(
+    world: Any, planner: Any, hand: Any, rng: np.random.Generator, tally: Tally
+) -> str | None:
+    """One randomized trial; returns None on success or a one-line description of the failure."""
+    from planner.errors import PlannerError
+    from ppbr.blocks import canonical
+    from sim.errors import SimError
+    from sim.perception import LatticeFrame, perceive
+    from sim.world import WORKSPACE
+
+    x = rng.uniform(*WORKSPACE.x)
+    y = rng.uniform(*WORKSPACE.y)
+    frame = LatticeFrame.on_table(x, y, rng.uniform(-math.pi, math.pi))
+    anchor_by_robot = bool(rng.integers(2))
+    steps = [("robot", "up"), ("robot", "side"), ("hand", str(rng.choice(["up", "side"])))]
+    order = [steps[i] for i in rng.permutation(len(steps))]
+    plan = [("robot" if anchor_by_robot else "hand", "anchor"), *order]
+    cells: set[Cell] = set()
+    for who, kind in plan:
+        cell = (0, 0, 0) if kind == "anchor" else _pick_cell(cells, kind, who, frame, rng)
+        if cell is None:
+            return f"no {kind} cell for the {who} around {sorted(cells)}"
+        pos, yaw = frame.cell_to_world(cell)
+        try:
+            if who == "robot":
+                block = _next_block(world, "robot")
+                result = planner.place_block(world, block, pos, yaw)
+                tally.position_errors.append(result.position_error)
+                tally.yaw_errors.append(result.yaw_error)
+            else:
+                hand.place(_next_block(world, "human"), pos, yaw)
+        except (PlannerError, SimError) as exc:
+            return f"{who} {kind} at {cell}: {type(exc).__name__}: {exc}"
+        cells.add(cell)
+        seen = perceive(world, near=np.asarray(frame.origin))
+        if seen.faults:
+            return f"after {who} {kind} at {cell}: perception faults {seen.faults}"
+        expected = canonical(cells)
+        if seen.state != expected:
+            return f"after {who} {kind} at {cell}: perceived {seen.state}, expected {expected}"
+    return None
+
+
+def _next_block(world: Any, owner: str) -> str:
+    for block_id in world.block_ids(owner):
+        if world.on_supply(block_id):
+            return block_id
+    raise RuntimeError(f"the {owner}'s supply is empty")
+
+
+def _pick_cell(
+    cells: set[Cell], kind: str, who: str, frame: Any, rng: np.random.Generator
+) -> Cell | None:
+    """A random free cell of the given kind next to the structure (and, for the robot, one
+    whose jaws have room: no neighbours across both horizontal axes)."""
+    from sim.world import STRUCTURE_BOUNDS
+
+    if kind == "up":
+        tops = [c for c in cells if (c[0], c[1], c[2] + 1) not in cells and c[2] + 1 < MAX_HEIGHT]
+        options = [(c[0], c[1], c[2] + 1) for c in tops]
+    else:
+        ground = [c for c in cells if c[2] == 0]
+        options = sorted({(c[0] + f[0], c[1] + f[1], 0) for c in ground for f in FACES} - cells)
+        options = [c for c in options if STRUCTURE_BOUNDS.contains(frame.cell_to_world(c)[0])]
+        if who == "robot":
+            options = [c for c in options if _jaw_room(cells, c)]
+    if not options:
+        return None
+    return options[int(rng.integers(len(options)))]
+
+
+def _jaw_room(cells: set[Cell], cell: Cell) -> bool:
+    """Whether one horizontal axis through the cell has no neighbour in the cell's layer."""
+    x, y, z = cell
+    along_x = (x + 1, y, z) in cells or (x - 1, y, z) in cells
+    along_y = (x, y + 1, z) in cells or (x, y - 1, z) in cells
+    return not (along_x and along_y)
+
+
+def _print_table(outcome: Outcome) -> None:
+    report = outcome.to_json()
+    pos, yaw, ik = report["position_error_mm"], report["yaw_error_deg"], report["ik_solve_ms"]
+    lines = [
+        f"trials              {outcome.trials}",
+        f"success rate        {report['success_rate'] * 100:.1f} %",
+        f"robot placements    {len(outcome.position_errors_mm)}",
+        f"position error      median {pos['median']:.2f} mm, max {pos['max']:.2f} mm",
+        f"yaw error           median {yaw['median']:.2f} deg, max {yaw['max']:.2f} deg",
+        f"real-time factor    {outcome.physics_rtf:.1f} (physics steps), "
+        f"{outcome.end_to_end_rtf:.1f} end to end (with IK, control and perception)",
+        f"IK solve time       median {ik['median']:.2f} ms, p99 {ik['p99']:.2f} ms",
+    ]
+    lines += [f"failed: {failure}" for failure in outcome.failures]
+    print("\n".join(lines))
