@@ -86,22 +86,24 @@
                            next to the cube being placed. -->
                       <geom name="gripper_palm" size="0.015 0.09 0.03" pos="0 0 0.03"/>
                       <!-- Tool centre point: midway between the pads, z out of the gripper,
-                           y along the squeeze direction. -->
-                      <site name="tcp" pos="0 0 0.095" size="0.005" rgba="1 0 0 1" group="4"/>
+                           y along the squeeze direction. It sits 0.135 below the flange (long
+                           9 cm fingers) so that the flange clears a column three cubes high
+                           next to a cube being set on the table. -->
+                      <site name="tcp" pos="0 0 0.135" size="0.005" rgba="1 0 0 1" group="4"/>
                       <body name="finger_left" pos="0 0 0.06" childclass="finger" gravcomp="1">
                         <joint name="finger_left"/>
                         <!-- At joint value q the pad's inner face is at y = q: the jaws open
                              to 8 cm for a 5 cm cube. -->
-                        <geom name="finger_left" size="0.01 0.006 0.025" pos="0 0.009 0.025"/>
+                        <geom name="finger_left" size="0.01 0.006 0.045" pos="0 0.009 0.045"/>
                         <geom name="finger_left_pad" class="pad" size="0.01 0.0015 0.014"
-                              pos="0 0.0015 0.035"/>
+                              pos="0 0.0015 0.075"/>
                       </body>
                       <body name="finger_right" pos="0 0 0.06" quat="0 0 0 1" childclass="finger"
                             gravcomp="1">
                         <joint name="finger_right"/>
-                        <geom name="finger_right" size="0.01 0.006 0.025" pos="0 0.009 0.025"/>
+                        <geom name="finger_right" size="0.01 0.006 0.045" pos="0 0.009 0.045"/>
                         <geom name="finger_right_pad" class="pad" size="0.01 0.0015 0.014"
-                              pos="0 0.0015 0.035"/>
+                              pos="0 0.0015 0.075"/>
                       </body>
                     </body>
                   </body>
