@@ -225,8 +225,10 @@ class Episode:
         video_path: str | Path | None = None,
         image_every: int = 250,
         progress: ProgressFn | None = None,
+        policy_seed: int | tuple[int, ...] | None = None,
     ) -> None:
         self.scenario = scenario
+        self.policy_seed = scenario.seed if policy_seed is None else policy_seed
         self.rrd_path = Path(rrd_path) if rrd_path else None
         self.video_path = Path(video_path) if video_path else None
         self.image_every = image_every
@@ -407,7 +409,7 @@ class Episode:
         from sim.hand import Hand
 
         s = self.scenario
-        rng = np.random.default_rng(s.seed)
+        rng = np.random.default_rng(self.policy_seed)
         model = {"beta_h": s.beta_h, "beta_r": s.beta_r, "convention": s.convention,
                  "gamma": s.gamma}
         human = make_human(s.human, s.goals, s.true_goal, **model, **dict(s.human_options))
@@ -600,6 +602,14 @@ def run_episode(
     rrd_path: str | Path | None = None,
     video_path: str | Path | None = None,
     progress: ProgressFn | None = None,
+    policy_seed: int | tuple[int, ...] | None = None,
 ) -> EpisodeResult:
-    """Run one scenario in physics and return its result (never raises for faults)."""
-    return Episode(scenario, rrd_path=rrd_path, video_path=video_path, progress=progress).run()
+    """Run one scenario in physics and return its result (never raises for faults).
+
+    The policies draw from `numpy.random.default_rng(policy_seed)` (default: the scenario's
+    seed), as `scenarios.symbolic.run_episode(seed=...)` does, so the two can be compared.
+    """
+    return Episode(
+        scenario, rrd_path=rrd_path, video_path=video_path, progress=progress,
+        policy_seed=policy_seed,
+    ).run()

@@ -136,3 +136,24 @@ def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) 
     assert result.status == "fault"
     assert result.error is not None and result.error["type"] == "PerceptionFault"
     assert result.faults == [{"step": 1, "block": "cube_r0", "fault": "off-lattice"}]
+
+
+def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
+    from scenarios import physical_sweep as ps
+    from scenarios.symbolic import cells
+
+    cell_list = cells([("T", "L")], [0.2], ["h2"], ["ioc"], 3, seed=0, true_goals=["T"])
+
+    def outcome(k: int, status: str, built: str | None, twin: str) -> ps.EpisodeOutcome:
+        return ps.EpisodeOutcome(0, k, status, built, built == "T", twin, twin == "T",
+                                 None if status == "ok" else "GraspLost at step 1 (robot): x",
+                                 1.0, 30.0)
+
+    rows = ps._rows(cell_list, [outcome(0, "ok", "L", "L"), outcome(1, "ok", "T", "L"),
+                                outcome(2, "fault", None, "T")])
+    assert rows == [{
+        "goals": ["T", "L"], "true_goal": "T", "prior": 0.2, "human": "h2", "robot": "ioc",
+        "episodes": 3, "completed": 2, "faults": 1, "success_rate": 0.5,
+        "symbolic_success_rate": pytest.approx(1 / 3), "agree": 1, "disagree": 1,
+    }]
+    assert ps.world_seed((0, 1, 2)) == ps.world_seed((0, 1, 2)) != ps.world_seed((0, 1, 3))

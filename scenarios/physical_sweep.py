@@ -1,0 +1,251 @@
+"""`ppbr-sim sweep --physical`: the symbolic sweep's cross product, played in MuJoCo.
+
+Each episode k of cell c draws its policies from the seed sequence (seed, c, k), exactly as the
+symbolic sweep does, so every physical episode has a symbolic twin: the two must build the
+same structure unless physics faulted. Faulted episodes (planner errors, perception faults,
+unexplained changes) are counted apart and left out of the physical success rate.
+Anchors are drawn at random in the workspace from each episode's own seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One physical episode of a sweep cell."""
+
+    cell: int
+    k: int
+    goals: tuple[str, ...]
+    true_goal: str
+    prior: float
+    human: str
+    robot: str
+    seed: tuple[int, int, int]
+    model: tuple[tuple[str, Any], ...]
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    """What one physical episode did, beside its symbolic twin."""
+
+    cell: int
+    k: int
+    status: str
+    built_goal: str | None
+    success: bool
+    symbolic_built_goal: str | None
+    symbolic_success: bool
+    error: str | None
+    wall_s: float
+    sim_s: float
+
+
+def world_seed(seed: tuple[int, ...]) -> int:
+    """An integer seed for the world and the random anchor, from the episode's sequence."""
+    return int(np.random.SeedSequence(list(seed)).generate_state(1)[0])
+
+
+def play(job: EpisodeJob) -> EpisodeOutcome:
+    """Run one job in physics and symbolically (a worker process calls this)."""
+    from scenarios.episode import run_episode
+    from scenarios.scenario import Scenario
+    from scenarios.symbolic import prior_for
+    from scenarios.symbolic import run_episode as run_symbolic
+
+    model = dict(job.model)
+    prior = prior_for(job.goals, job.prior)
+    scenario = Scenario(
+        name=f"sweep-c{job.cell}-k{job.k}",
+        goals=job.goals,
+        true_goal=job.true_goal,
+        prior=tuple(prior[g] for g in job.goals),
+        beta_h=model["beta_h"],
+        beta_r=model["beta_r"],
+        convention=model["convention"],
+        gamma=model["gamma"],
+        human=job.human,
+        robot=job.robot,
+        anchor=None,
+        seed=world_seed(job.seed),
+    )
+    result = run_episode(scenario, policy_seed=job.seed)
+    twin = run_symbolic(
+        job.goals, job.true_goal, prior, job.human, job.robot, seed=job.seed, **model
+    )
+    error = None
+    if result.error is not None:
+        error = f"{result.error['type']} at {result.error['where']}: {result.error['message']}"
+    return EpisodeOutcome(
+        cell=job.cell,
+        k=job.k,
+        status=result.status,
+        built_goal=result.built_goal,
+        success=result.success,
+        symbolic_built_goal=twin.built_goal,
+        symbolic_success=twin.success,
+        error=error,
+        wall_s=result.wall_seconds,
+        sim_s=result.sim_seconds,
+    )
+
+
+def _jobs(spec: Any) -> tuple[list[Any], list[EpisodeJob]]:
+    from scenarios.symbolic import cells
+
+    cell_list = cells(
+        spec.goal_sets, spec.priors, spec.humans, spec.robots, spec.episodes, spec.seed,
+        spec.true_goals, spec.start, spec.model,
+    )
+    model = tuple(sorted(spec.model.items()))
+    jobs = [
+        EpisodeJob(c.index, k, c.goals, c.true_goal, c.prior, c.human, c.robot,
+                   (c.seed, c.index, k), model)
+        for c in cell_list
+        for k in range(c.episodes)
+    ]
+    return cell_list, jobs
+
+
+def _rows(cell_list: list[Any], outcomes: list[EpisodeOutcome]) -> list[dict[str, Any]]:
+    by_cell: dict[int, list[EpisodeOutcome]] = {}
+    for outcome in outcomes:
+        by_cell.setdefault(outcome.cell, []).append(outcome)
+    rows = []
+    for cell in cell_list:
+        mine = by_cell.get(cell.index, [])
+        done = [o for o in mine if o.status in ("ok", "abstained")]
+        compared = [o for o in done]
+        agree = sum(o.built_goal == o.symbolic_built_goal for o in compared)
+        rows.append(
+            {
+                "goals": list(cell.goals),
+                "true_goal": cell.true_goal,
+                "prior": cell.prior,
+                "human": cell.human,
+                "robot": cell.robot,
+                "episodes": len(mine),
+                "completed": len(done),
+                "faults": len(mine) - len(done),
+                "success_rate": (sum(o.success for o in done) / len(done)) if done else None,
+                "symbolic_success_rate": sum(o.symbolic_success for o in mine) / len(mine)
+                if mine
+                else None,
+                "agree": agree,
+                "disagree": len(compared) - agree,
+            }
+        )
+    return rows
+
+
+def _progress(done: int, total: int, outcome: EpisodeOutcome, start: float) -> None:
+    mark = outcome.status if outcome.status != "ok" else ("success" if outcome.success else "miss")
+    sys.stderr.write(
+        f"\r[physical sweep] {done}/{total} episodes, last: cell {outcome.cell} "
+        f"#{outcome.k} {mark:<9} {time.perf_counter() - start:7.1f} s"
+    )
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Run the sweep, print the table unless `args.json`, and return the JSON-able result."""
+    from scenarios.cli import CliError
+    from scenarios.commands.sweep import parse_spec
+
+    spec = parse_spec(args)
+    if spec.start:
+        raise CliError("--state: the physical sweep starts from the empty table; omit --state")
+    cell_list, jobs = _jobs(spec)
+    start = time.perf_counter()
+    outcomes: list[EpisodeOutcome] = []
+    sys.stderr.write(
+        f"[physical sweep] {len(jobs)} episodes in {len(cell_list)} cells, "
+        f"{spec.workers} worker(s)\n"
+    )
+    if spec.workers <= 1:
+        for job in jobs:
+            outcomes.append(play(job))
+            _progress(len(outcomes), len(jobs), outcomes[-1], start)
+    else:
+        with ProcessPoolExecutor(max_workers=spec.workers) as pool:
+            for outcome in pool.map(play, jobs):
+                outcomes.append(outcome)
+                _progress(len(outcomes), len(jobs), outcome, start)
+    rows = _rows(cell_list, outcomes)
+    faults = Counter(o.error.split(" at ")[0] for o in outcomes if o.error)
+    completed = [o for o in outcomes if o.status in ("ok", "abstained")]
+    result: dict[str, Any] = {
+        "rows": rows,
+        "episodes": len(outcomes),
+        "faults": dict(faults),
+        "fault_details": [
+            {"cell": o.cell, "k": o.k, "status": o.status, "error": o.error}
+            for o in outcomes
+            if o.error
+        ],
+        "agreement": {
+            "compared": len(completed),
+            "agree": sum(o.built_goal == o.symbolic_built_goal for o in completed),
+        },
+        "wall_seconds": time.perf_counter() - start,
+        "sim_seconds": sum(o.sim_s for o in outcomes),
+    }
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "physical_sweep.json").write_text(json.dumps(result, indent=2) + "\n")
+        result["files"] = [str(out / "physical_sweep.json")]
+    if not args.json:
+        print(format_table(result))
+    return result
+
+
+def _rate(value: float | None) -> str:
+    return "   -" if value is None else f"{value:4.2f}"
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """Physical success beside symbolic success per cell, then faults and agreement."""
+    lines = [
+        "physical success (completed episodes) beside symbolic success (same seeds); "
+        "faults counted apart",
+        f"{'goals':<10}{'true':<6}{'prior':>6}  {'human':<7}{'robot':<11}"
+        f"{'phys':>6}{'symb':>6}{'done':>6}{'fault':>6}{'agree':>7}",
+    ]
+    for row in result["rows"]:
+        lines.append(
+            f"{','.join(row['goals']):<10}{row['true_goal']:<6}{row['prior']:>6.2f}  "
+            f"{row['human']:<7}{row['robot']:<11}{_rate(row['success_rate']):>6}"
+            f"{_rate(row['symbolic_success_rate']):>6}{row['completed']:>6}{row['faults']:>6}"
+            f"{row['agree']:>4}/{row['completed']:<2}"
+        )
+    agreement = result["agreement"]
+    lines.append(
+        f"agreement with the symbolic twin where physics did not fault: "
+        f"{agreement['agree']}/{agreement['compared']}"
+    )
+    if result["faults"]:
+        lines.append("faults: " + ", ".join(f"{k} x{v}" for k, v in result["faults"].items()))
+        for detail in result["fault_details"][:10]:
+            lines.append(f"  cell {detail['cell']} #{detail['k']}: {detail['error']}")
+    else:
+        lines.append("faults: none")
+    lines.append(
+        f"{result['episodes']} episodes, {result['sim_seconds']:.0f} s simulated in "
+        f"{result['wall_seconds']:.0f} s wall"
+    )
+    return "\n".join(lines)
