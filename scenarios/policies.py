@@ -2,9 +2,9 @@
 
 Humans (`make_human`): `h2` pedagogic (π^H2 at the common-knowledge belief b_t), `h0` literal
 (π^H0), `scripted` (a list of action labels), `noisy` (ε-noisy H2: a uniform action with
-probability ε). Robots (`make_robot`): `ppbr` (R3: Algorithm 1 where the game is
-action-separable, the R3 response at the given β elsewhere), `ioc` (R1), `oracle` (knows the
-true goal), `prior-only` (ignores the human). Every robot reports the R1 and R3 posteriors of
+probability ε). Robots (`make_robot`): `ppbr` (R3 at the given β; at β^H = inf and a finite
+β^R > 0 that is Algorithm 1, whose leverage map names the goal where the game is separable),
+`ioc` (R1), `oracle` (knows the true goal), `prior-only` (ignores the human). Every robot reports the R1 and R3 posteriors of
 the observed action, and abstains (action None) on an action that is off-model for its level.
 
 Shared options: beta_h (default inf), beta_r (1), convention ("paper"), gamma (1); the robots
@@ -286,13 +286,18 @@ class LevelRobot:
             off = bool(table["off_r1"][h])
             return table["r1"][h], off, _why("R1", label, off)
         if self.kind == "ppbr":
+            # The R3 posterior at the robot's own β^H. Algorithm 1 is its β^H → ∞ limit (the
+            # same numbers there) and is defined for finite β^R > 0 only: it names the reason.
             off = bool(table["off_r3"][h])
-            result = _algorithm1(game, self.params.beta_r)
-            if result.action_separable:
-                goal = result.inverse_leverage().get(label)
-                why = f"algorithm 1: L^-1({label}) = {goal}" if goal else _why("H2", label, off)
-                return result.r3_posterior[h], off, why
-            return table["r3"][h], off, _why("R3 (not action-separable)", label, off)
+            p = self.params
+            if p.beta_h != math.inf or not 0.0 < p.beta_r < math.inf:
+                return table["r3"][h], off, _why("R3", label, off)
+            result = _algorithm1(game, p.beta_r)
+            if not result.action_separable:
+                return table["r3"][h], off, _why("R3 (not action-separable)", label, off)
+            goal = result.inverse_leverage().get(label)
+            why = f"algorithm 1: L^-1({label}) = {goal}" if goal else _why("H2", label, off)
+            return table["r3"][h], off, why
         if self.kind == "oracle":
             known = np.array([1.0 if g == self.true_goal else 0.0 for g in self.goals])
             return known, False, f"oracle: the goal is {self.true_goal}"

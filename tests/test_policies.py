@@ -119,3 +119,23 @@ def test_bad_names_and_options_are_errors_that_name_them():
         make_robot("ioc", GOALS, [0.5, 0.6])
     with pytest.raises(PolicyError, match="no option"):
         make_human("h2", GOALS, "T", temperature=3)
+
+
+def test_finite_beta_ppbr_robot_carries_its_own_r3_posterior():
+    # Algorithm 1 is the β^H → ∞ limit: a robot told β^H = 2 must act on the β^H = 2 posterior.
+    rng = np.random.default_rng(0)
+    side = _action(UP, "side")
+    decision = make_robot("ppbr", GOALS, [0.2, 0.8], beta_h=2.0).respond(UP, side, rng)
+    assert decision.belief == pytest.approx(decision.r3_posterior)
+    assert decision.belief["T"] < 0.9
+    assert "algorithm 1" not in decision.reason
+
+
+@pytest.mark.parametrize("beta_r", [0.0, math.inf])
+def test_ppbr_robot_outside_algorithm_1_beta_r_uses_the_r3_response(beta_r):
+    # Algorithm 1 takes a finite β^R > 0; any other β^R in [0, inf] is the plain R3 response.
+    rng = np.random.default_rng(0)
+    side = _action(UP, "side")
+    decision = make_robot("ppbr", GOALS, [0.2, 0.8], beta_r=beta_r).respond(UP, side, rng)
+    assert decision.belief == pytest.approx(decision.r3_posterior)
+    assert decision.action is not None
