@@ -4,8 +4,9 @@ Humans (`make_human`): `h2` pedagogic (π^H2 at the common-knowledge belief b_t)
 (π^H0), `scripted` (a list of action labels), `noisy` (ε-noisy H2: a uniform action with
 probability ε). Robots (`make_robot`): `ppbr` (R3 at the given β; at β^H = inf and a finite
 β^R > 0 that is Algorithm 1, whose leverage map names the goal where the game is separable),
-`ioc` (R1), `oracle` (knows the true goal), `prior-only` (ignores the human). Every robot reports the R1 and R3 posteriors of
-the observed action, and abstains (action None) on an action that is off-model for its level.
+`ioc` (R1), `oracle` (knows the true goal), `prior-only` (ignores the human). Every robot
+reports the R1 and R3 posteriors of the observed action, and abstains (action None) on an
+action that is off-model for its level.
 
 Shared options: beta_h (default inf), beta_r (1), convention ("paper"), gamma (1); the robots
 execute the argmax of their expected team value (uniform among ties, drawn from `rng`).
