@@ -35,6 +35,8 @@ class HandConfig:
     """Height of the hand above the top face of the cube it holds (m)."""
     release_gap: float = 0.001
     """Height of the cube's bottom above its resting place when the hand lets go (m)."""
+    side_clearance: float = 5e-5
+    """Least gap kept to a neighbour beside the target when it intrudes into the cell (m)."""
     dwell: float = 0.12
     """Time the hand holds still before taking or letting go (s), for the weld to converge."""
     corrections: int = 2
@@ -113,12 +115,15 @@ class Hand:
         """Carry a human cube to rest with its centre at `target_pos`, turned by `target_yaw`.
 
         The hand lets go with the cube `config.release_gap` above its target and waits for
-        the blocks to settle. Raises `HandError` for a block that is not the human's or when
+        the blocks to settle. A neighbour that sits a little into the target's footprint (a
+        placement is never exact) moves the release point away from it by that much, so the
+        cube does not push it. Raises `HandError` for a block that is not the human's or when
         the hand holds another one, and `PlacementFailed` when the cube comes to rest more
         than `config.max_error` from its target.
         """
         target_pos = np.asarray(target_pos, dtype=float)
-        release = target_pos + np.array([0.0, 0.0, self.config.release_gap])
+        release = self._clear_of_neighbours(block_id, target_pos, target_yaw)
+        release[2] += self.config.release_gap
         self.carry(block_id, release, target_yaw)
         settled = self.release().settled
         return self._result(block_id, target_pos, target_yaw, settled)
@@ -179,6 +184,41 @@ class Hand:
         ]
         highest = max([*tops, target[2] + edge / 2.0, self.world.block_pose(block_id)[0][2]])
         return highest + self.config.clearance + edge / 2.0
+
+    def _clear_of_neighbours(self, block_id: str, target: np.ndarray, yaw: float) -> np.ndarray:
+        """The target moved away from same-layer neighbours that intrude into its footprint.
+
+        Along each of the target's horizontal axes, a neighbour beside the target must be at
+        least the two cubes' half extents (the neighbour's support along that axis, which
+        grows when it is turned) plus `config.side_clearance` away.
+        """
+        world, cfg = self.world, self.config
+        half = world.block_edge(block_id) / 2.0
+        axes = np.array([[np.cos(yaw), np.sin(yaw), 0.0], [-np.sin(yaw), np.cos(yaw), 0.0]])
+        push = np.zeros((2, 2))  # per axis: shift towards + and towards -
+        for other in world.block_ids():
+            if other == block_id or world.on_supply(other):
+                continue
+            pos, quat = world.block_pose(other)
+            delta = pos - target
+            if abs(delta[2]) >= 2.0 * half:
+                continue
+            mat = np.empty(9)
+            mujoco.mju_quat2Mat(mat, quat)
+            rot = mat.reshape(3, 3)
+            other_half = world.block_edge(other) / 2.0
+            along = axes @ delta
+            axis = int(np.argmax(np.abs(along)))
+            side = 1 - axis
+            support = other_half * np.abs(axes @ rot).sum(axis=1)
+            if abs(along[side]) >= half + support[side]:
+                continue  # beside the footprint, not in line with it
+            deficit = half + support[axis] + cfg.side_clearance - abs(along[axis])
+            if deficit > 0.0:
+                direction = 0 if along[axis] < 0.0 else 1  # neighbour on - side: shift to +
+                push[axis, direction] = max(push[axis, direction], deficit)
+        shift = (push[:, 0] - push[:, 1]) @ axes
+        return target + shift
 
     def _segment(self, goal: np.ndarray, yaw: float | None) -> tuple[np.ndarray, np.ndarray]:
         """Hand positions (n, 3) and quaternions (n, 4) along a minimum-jerk straight line."""

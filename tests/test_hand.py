@@ -113,3 +113,24 @@ def test_refuses_targets_off_the_table(world: World) -> None:
     with pytest.raises(HandError, match="not above the table"):
         hand.place("cube_h0", np.array([0.5, 0.0, -0.1]), 0.0)
     assert hand.held() is None
+
+
+@pytest.mark.parametrize("intrusion", [4e-4, 8e-4])
+def test_makes_room_for_a_neighbour_slightly_into_the_cell(world: World, intrusion: float) -> None:
+    """A neighbour placed a little off (as the robot's are) is not pushed by the new cube."""
+    world.reset(0)
+    hand = Hand(world)
+    frame = LatticeFrame.on_table(0.5, 0.0, 0.5)
+    hand.place_cell(frame, (0, 0, 0))
+    pos, yaw = frame.cell_to_world((1, 0, 0))
+    towards = frame.cell_to_world((2, 0, 0))[0] - pos
+    neighbour = pos + intrusion * towards / np.linalg.norm(towards)
+    half = yaw / 2.0
+    world.set_block_pose("cube_r0", neighbour, np.array([np.cos(half), 0.0, 0.0, np.sin(half)]))
+    world.settle(1.0)
+    before = {b: world.block_pose(b)[0] for b in ("cube_h0", "cube_r0")}
+    placement = hand.place_cell(frame, (2, 0, 0))
+    for block, old in before.items():
+        moved = np.linalg.norm(world.block_pose(block)[0] - old)
+        assert moved < 1e-4, f"{block} moved {moved * 1e3:.3f} mm"
+    assert placement.position_error <= POSITION_TOL
