@@ -1,0 +1,138 @@
+"""IK on the arm-only model: reaches top-down poses, respects limits and obstacles, fails typed."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from planner.arm import ARM_XML, HOME_Q, ArmIndex
+from planner.errors import UnreachableTarget
+from planner.grasp import away_from_neighbours, free_squeeze_angles, natural_squeeze
+from planner.ik import ArmIk, IkStats, Obstacle
+from planner.poses import tool_down, tool_squeeze_angle, wrap, yaw_error
+from planner.trajectory import ToolPose, line, min_jerk
+
+EDGE = 0.05
+
+
+@pytest.fixture(scope="module")
+def ik() -> ArmIk:
+    return ArmIk(IkStats())
+
+
+@pytest.fixture(scope="module")
+def full_arm() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The complete arm.xml (fingers and all), to check IK answers independently."""
+    model = mujoco.MjModel.from_xml_path(str(ARM_XML))
+    return model, mujoco.MjData(model)
+
+
+def _tool_pose(arm: tuple[mujoco.MjModel, mujoco.MjData], q: np.ndarray):
+    model, data = arm
+    idx = ArmIndex.of(model)
+    data.qpos[idx.qpos] = q
+    mujoco.mj_kinematics(model, data)
+    return idx.tcp_pose(data)
+
+
+def test_reaches_random_top_down_poses(ik: ArmIk, full_arm) -> None:
+    ik.set_obstacles([])
+    rng = np.random.default_rng(3)
+    model = full_arm[0]
+    low, high = model.jnt_range[:7, 0], model.jnt_range[:7, 1]
+    for _ in range(40):
+        target = np.array([rng.uniform(0.3, 0.7), rng.uniform(-0.4, 0.4), rng.uniform(0.02, 0.25)])
+        # The planner turns the jaws at most 90 deg from the wrist's mid-range.
+        squeeze = natural_squeeze(target) + rng.uniform(-math.pi / 2, math.pi / 2)
+        solution = ik.solve(target, tool_down(squeeze), HOME_Q)
+        pos, rot = _tool_pose(full_arm, solution.q)
+        assert np.linalg.norm(pos - target) < 2e-4
+        assert np.allclose(rot, tool_down(squeeze), atol=2e-3)
+        assert np.all(solution.q >= low) and np.all(solution.q <= high)
+    assert len(ik.stats.solve_ms) >= 40
+
+
+def test_out_of_reach_raises_unreachable(ik: ArmIk) -> None:
+    ik.set_obstacles([])
+    with pytest.raises(UnreachableTarget):
+        ik.solve(np.array([1.3, 0.0, 0.05]), tool_down(0.0), HOME_Q)
+
+
+def test_obstacle_between_the_jaws_blocks_the_descent(ik: ArmIk) -> None:
+    # A cube already standing where the tool is sent: the jaws cannot come down around it.
+    target = np.array([0.5, 0.0, 0.025])
+    above = ik.solve(target + [0, 0, 0.2], tool_down(-math.pi / 2), HOME_Q)
+    assert ik.solve(target, tool_down(-math.pi / 2), above.q).position_error < 1e-4
+    ik.set_obstacles([Obstacle(target + [0, 0, 0.06], np.array([1.0, 0, 0, 0]), EDGE / 2)])
+    try:
+        with pytest.raises(UnreachableTarget):
+            # Along a path of 1 cm steps, as the planner moves (one 20 cm jump could tunnel
+            # through the obstacle: collision avoidance is a velocity limit).
+            line(ik, ToolPose(target + [0, 0, 0.2], -math.pi / 2),
+                 ToolPose(target, -math.pi / 2), above.q)
+    finally:
+        ik.set_obstacles([])
+
+
+def test_cube_beside_the_target_leaves_room_for_the_jaws(ik: ArmIk) -> None:
+    # A column of three cubes one cell along x: jaws closing along y, palm and flange clear it.
+    target = np.array([0.5, 0.0, 0.025])
+    column = [Obstacle(target + [EDGE, 0, EDGE * k], np.array([1.0, 0, 0, 0]), EDGE / 2)
+              for k in range(3)]
+    ik.set_obstacles(column)
+    try:
+        above = ik.solve(target + [0, 0, 0.2], tool_down(-math.pi / 2), HOME_Q)
+        solution = ik.solve(target, tool_down(-math.pi / 2), above.q)
+        assert solution.position_error < 1e-4
+    finally:
+        ik.set_obstacles([])
+
+
+def test_line_keeps_the_tool_on_the_segment(ik: ArmIk, full_arm) -> None:
+    ik.set_obstacles([])
+    start = ToolPose(np.array([0.45, -0.2, 0.2]), -math.pi / 2)
+    goal = ToolPose(np.array([0.55, 0.1, 0.05]), -math.pi / 2 + 0.5)
+    q0 = ik.solve(start.pos, tool_down(start.squeeze), HOME_Q).q
+    path = line(ik, start, goal, q0)
+    assert path.duration > 0.3
+    direction = (goal.pos - start.pos) / np.linalg.norm(goal.pos - start.pos)
+    for t in np.linspace(0.0, path.duration, 15):
+        pos, _ = _tool_pose(full_arm, path.at(t))
+        offset = pos - start.pos
+        off_line = np.linalg.norm(offset - (offset @ direction) * direction)
+        assert off_line < 2e-3  # joint interpolation between 1 cm waypoints stays close
+    end_pos, end_rot = _tool_pose(full_arm, path.end)
+    assert np.linalg.norm(end_pos - goal.pos) < 2e-4
+    assert abs(wrap(tool_squeeze_angle(end_rot) - goal.squeeze)) < 2e-3
+
+
+def test_min_jerk_profile() -> None:
+    assert min_jerk(0.0) == 0.0 and min_jerk(1.0) == 1.0
+    assert min_jerk(0.5) == pytest.approx(0.5)
+    assert min_jerk(-1.0) == 0.0 and min_jerk(2.0) == 1.0
+    eps = 1e-4
+    assert min_jerk(eps) < 1e-10  # zero velocity at the start
+
+
+def test_yaw_error_respects_the_cube_symmetry() -> None:
+    assert yaw_error(math.radians(91.0), math.radians(1.0)) == pytest.approx(0.0, abs=1e-12)
+    assert yaw_error(math.radians(44.0), 0.0) == pytest.approx(math.radians(44.0))
+    assert yaw_error(math.radians(46.0), 0.0) == pytest.approx(math.radians(-44.0))
+
+
+def test_jaws_never_close_towards_a_neighbour() -> None:
+    centre = np.array([0.5, 0.0, 0.025])
+    right = centre + [EDGE, 0, 0]
+    angles = free_squeeze_angles(centre, 0.0, [right], EDGE)
+    assert angles, "the y axis is free"
+    for angle in angles:
+        assert abs(math.cos(angle)) < 1e-9  # only along y
+    above = centre + [0, 0, EDGE]
+    assert len(free_squeeze_angles(centre, 0.0, [above], EDGE)) == 4
+    blocked = free_squeeze_angles(centre, 0.0, [right, centre + [0, EDGE, 0]], EDGE)
+    assert blocked == []
+    away = away_from_neighbours(centre, [right, above], EDGE)
+    assert np.allclose(away, [-1.0, 0.0, 0.0])
