@@ -9,7 +9,9 @@ reports the R1 and R3 posteriors of the observed action, and abstains (action No
 action that is off-model for its level.
 
 Shared options: beta_h (default inf), beta_r (1), convention ("paper"), gamma (1); the robots
-execute the argmax of their expected team value (uniform among ties, drawn from `rng`).
+execute the argmax of their expected team value. Exact ties go to the first label of the
+robot's `prefer` list found among the tied actions (no draw), else uniformly at random from
+`rng`; the paper's robot places `up` on its uninformative first move (`prefer=("up",)`).
 """
 
 from __future__ import annotations
@@ -243,6 +245,7 @@ class LevelRobot:
         params: ModelParams,
         true_goal: str | None = None,
         abstain_off_model: bool = True,
+        prefer: tuple[str, ...] = (),
     ) -> None:
         self.kind = kind
         self.goals = goals
@@ -250,6 +253,7 @@ class LevelRobot:
         self.params = params
         self.true_goal = true_goal
         self.abstain_off_model = abstain_off_model
+        self.prefer = prefer
         self.size = len(goal_set(goals)[1][0])
 
     def respond(
@@ -275,7 +279,7 @@ class LevelRobot:
         if len(options) == 1 and options[0].label == "none":
             return RobotDecision(None, r1, r3, self.belief, off, f"{why}; goal size reached")
         values = levels.expected_team_values(game, np.tile(posterior, (game.n_human, 1)))[h]
-        choice = _pick(levels.softmax(values, math.inf), rng)
+        choice = _tie_break(options, levels.softmax(values, math.inf), self.prefer, rng)
         return RobotDecision(options[choice], r1, r3, self.belief, off, why)
 
     def _posterior(
@@ -306,6 +310,18 @@ class LevelRobot:
         return prior, False, "prior-only: ignores the human"
 
 
+def _tie_break(
+    options: Sequence[Action], probs: np.ndarray, prefer: tuple[str, ...], rng: RandomSource
+) -> int:
+    """The first preferred label among the tied best actions, else a draw from `probs`."""
+    tied = {options[i].label: i for i in np.flatnonzero(probs > 0)}
+    if len(tied) > 1:
+        for label in prefer:
+            if label in tied:
+                return int(tied[label])
+    return _pick(probs, rng)
+
+
 def _why(model: str, label: str, off: bool) -> str:
     if off:
         return f"{label!r} is off-model for {model}: optimal for no goal in the belief's support"
@@ -316,7 +332,8 @@ def make_robot(
     name: str, goals: Sequence[str], prior: Belief | Sequence[float], **options: Any
 ) -> Robot:
     """A robot model by name (see ROBOTS); options: beta_h, beta_r, convention, gamma,
-    `true_goal` (oracle, required), `abstain_off_model` (default True)."""
+    `true_goal` (oracle, required), `abstain_off_model` (default True), `prefer` (action
+    labels, most preferred first, that break exact ties among the best actions; default ())."""
     names, _ = goal_set(goals)
     if isinstance(prior, Mapping):
         belief = {g: float(prior[g]) for g in names} if set(prior) == set(names) else None
@@ -335,7 +352,11 @@ def make_robot(
     params = _params(opts)
     true_goal = opts.pop("true_goal", None)
     abstain = bool(opts.pop("abstain_off_model", True))
+    prefer = opts.pop("prefer", ())
     _no_more(opts, name)
+    if not isinstance(prefer, tuple | list) or not all(isinstance(p, str) for p in prefer):
+        raise PolicyError(f"prefer must be a sequence of action labels, got {prefer!r}")
     if name == "oracle" and true_goal not in names:
         raise PolicyError(f"the oracle robot needs true_goal in {list(names)}, got {true_goal!r}")
-    return LevelRobot(name, names, belief, params, true_goal if name == "oracle" else None, abstain)
+    oracle_goal = true_goal if name == "oracle" else None
+    return LevelRobot(name, names, belief, params, oracle_goal, abstain, tuple(prefer))

@@ -154,6 +154,7 @@ class SweepCell:
     seed: int
     start: Canonical = ()
     model: dict[str, Any] = field(default_factory=dict)
+    robot_options: dict[str, Any] = field(default_factory=dict)  # e.g. prefer
 
 
 def cells(
@@ -166,8 +167,10 @@ def cells(
     true_goals: Sequence[str] | None = None,
     start: Sequence[Sequence[int]] = (),
     model: Mapping[str, Any] | None = None,
+    robot_options: Mapping[str, Any] | None = None,
 ) -> list[SweepCell]:
-    """The cross product (goal set × true goal × prior × human × robot), in that order."""
+    """The cross product (goal set × true goal × prior × human × robot), in that order;
+    `model` goes to both players, `robot_options` (e.g. prefer) to the robot alone."""
     found: list[SweepCell] = []
     for goals in goal_sets:
         names, _ = goal_set(goals)
@@ -185,6 +188,7 @@ def cells(
                     seed,
                     canonical(start),
                     dict(model or {}),
+                    dict(robot_options or {}),
                 )
             )
     return found
@@ -203,6 +207,7 @@ def run_cell(cell: SweepCell) -> dict[str, Any]:
             cell.robot,
             seed=(cell.seed, cell.index, k),
             start=cell.start,
+            robot_options=cell.robot_options,
             **cell.model,
         )
         wins += result.success

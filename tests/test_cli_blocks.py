@@ -83,6 +83,7 @@ def test_analyze_all_pairs_json(capsys):
         (["sweep", "--robots", "r9"], "unknown robot model 'r9'"),
         (["sweep", "--priors", "0.2,x"], "'x'"),
         (["sweep", "--goals", "T,I3-lying"], "one size"),
+        (["sweep", "--robot-prefer", "up,,side"], "--robot-prefer"),
     ],
 )
 def test_cli_errors_name_the_bad_value(capsys, argv, message):
@@ -134,3 +135,39 @@ def test_sweep_physical_reports_when_unavailable(capsys, monkeypatch):
         pytest.skip("the physical sweep exists; its own tests cover it")
     assert main(["sweep", "--physical"]) == 2
     assert "physical sweep is not available" in capsys.readouterr().err
+
+
+BELOW_A_THIRD = (0.05, 0.15, 0.25, 0.3, 0.33)
+ABOVE_A_THIRD = (0.34, 0.5, 0.8, 0.95)
+
+
+def _sweep_from_empty(capsys, *extra):
+    priors = ",".join(map(str, BELOW_A_THIRD + ABOVE_A_THIRD))
+    argv = ["sweep", "--symbolic", "--priors", priors, "--humans", "h2", "--episodes", "8"]
+    r = _json(capsys, [*argv, *extra, "--json"])
+    return {(x["true_goal"], x["prior"], x["robot"]): x["success_rate"] for x in r["rows"]}
+
+
+def test_sweep_from_empty_robot_places_up_first_as_the_paper_assumes(capsys):
+    # Issue 3: IOC fails for T at every b(T) < 1/3, PPBR succeeds at every prior.
+    by = _sweep_from_empty(capsys)
+    for p in BELOW_A_THIRD:
+        assert by[("T", p, "ioc")] == 0.0
+    for p in ABOVE_A_THIRD:
+        assert by[("T", p, "ioc")] == 1.0
+    for p in BELOW_A_THIRD + ABOVE_A_THIRD:
+        assert by[("T", p, "ppbr")] == 1.0 and by[("L", p, "ppbr")] == 1.0
+    assert by == _sweep_from_empty(capsys, "--robot-prefer", "up")
+
+
+def test_sweep_robot_prefer_empty_breaks_the_first_tie_at_random(capsys):
+    by = _sweep_from_empty(capsys, "--robot-prefer", "")
+    ioc_t = [by[("T", p, "ioc")] for p in BELOW_A_THIRD]
+    assert any(0.0 < rate < 1.0 for rate in ioc_t)  # the first robot block went both ways
+
+
+def test_sweep_help_documents_robot_prefer_as_the_papers_assumption(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--robot-prefer LABELS" in text and "paper's assumption" in text

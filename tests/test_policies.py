@@ -139,3 +139,28 @@ def test_ppbr_robot_outside_algorithm_1_beta_r_uses_the_r3_response(beta_r):
     decision = make_robot("ppbr", GOALS, [0.2, 0.8], beta_r=beta_r).respond(UP, side, rng)
     assert decision.belief == pytest.approx(decision.r3_posterior)
     assert decision.action is not None
+
+
+def _first_robot_block(prefer, seed):
+    robot = make_robot("ioc", GOALS, [0.2, 0.8], prefer=prefer)
+    place = _action((), "place")
+    return robot.respond((), place, np.random.default_rng(seed)).action.label
+
+
+def test_prefer_breaks_the_uninformative_first_tie():
+    # After the anchor, `side` and `up` have the same expected value under both goals.
+    assert {_first_robot_block((), s) for s in range(20)} == {"side", "up"}
+    assert {_first_robot_block(("up",), s) for s in range(20)} == {"up"}
+    assert {_first_robot_block(("up@end", "side", "up"), s) for s in range(20)} == {"side"}
+
+
+def test_prefer_never_overrides_a_strictly_better_action():
+    rng = np.random.default_rng(0)
+    side = _action(UP, "side")
+    t_shape = parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    others = [a.label for a in actions(side.successor) if a.successor != t_shape]
+    assert len(others) >= 2
+    robot = make_robot("ppbr", GOALS, [0.2, 0.8], prefer=others)
+    assert robot.respond(UP, side, rng).action.successor == t_shape
+    with pytest.raises(PolicyError, match="prefer must be a sequence of action labels"):
+        make_robot("ioc", GOALS, [0.5, 0.5], prefer="up")

@@ -98,3 +98,15 @@ def test_finite_beta_pedagogic_human_still_teaches_ppbr_from_up():
         for s in range(40)
     )
     assert wins >= 36 and ioc <= 4
+
+
+def test_robot_prefer_reaches_the_papers_partial_up_from_the_empty_table():
+    priors = [0.05, 0.25, 0.3, 0.45, 0.95]
+    prefer = {"prefer": ("up",)}
+    rows = sweep(cells([("T", "L")], priors, ["h2"], ["ioc", "ppbr"], 6, robot_options=prefer))
+    by = {(r["true_goal"], r["prior"], r["robot"]): r["success_rate"] for r in rows}
+    assert [by[("T", p, "ioc")] for p in priors] == [0.0, 0.0, 0.0, 1.0, 1.0]
+    assert all(by[(g, p, "ppbr")] == 1.0 for g in ("T", "L") for p in priors)
+    result = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ioc", seed=4, robot_options=prefer)
+    assert [s.action for s in result.steps[:2]] == ["place", "up"]
+    assert result.steps[1].state_after == UP and result.built_goal == "L"

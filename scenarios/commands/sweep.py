@@ -11,7 +11,7 @@ import csv
 import importlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +56,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--state", default="empty", help="start state: empty, one, up, side or cells (empty)"
     )
+    parser.add_argument(
+        "--robot-prefer",
+        default="up",
+        metavar="LABELS",
+        help=(
+            "action labels, by ',', that break exact ties among the robot's best actions, "
+            "first present wins; the default 'up' is the paper's assumption that the robot "
+            "places its first block above the anchor; '' breaks ties at random (up)"
+        ),
+    )
     parser.add_argument("--beta-h", default="inf", help="β^H of both players, or inf (inf)")
     parser.add_argument("--beta-r", default="1", help="β^R inside the models (1)")
     parser.add_argument("--convention", default="paper", help="'paper' or 'consistent'")
@@ -85,7 +95,8 @@ class SweepSpec:
     seed: int
     workers: int
     start: tuple
-    model: dict[str, Any]
+    model: dict[str, Any]  # both players: beta_h, beta_r, convention, gamma
+    robot_options: dict[str, Any] = field(default_factory=dict)  # the robot alone: prefer
 
 
 def parse_spec(args: argparse.Namespace) -> SweepSpec:
@@ -137,6 +148,8 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
         "convention": args.convention,
         "gamma": parse_gamma(args.gamma),
     }
+    text = args.robot_prefer
+    prefer = tuple(split_names(text, "--robot-prefer")) if text.strip() else ()
     return SweepSpec(
         sets,
         truths,
@@ -148,6 +161,7 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
         args.workers,
         start,
         model,
+        {"prefer": prefer},
     )
 
 
@@ -165,6 +179,7 @@ def symbolic_sweep(spec: SweepSpec) -> dict[str, Any]:
         spec.true_goals,
         spec.start,
         spec.model,
+        spec.robot_options,
     )
     try:
         rows = sweep(cell_list, spec.workers)
