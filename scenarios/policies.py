@@ -314,11 +314,11 @@ def _tie_break(
     options: Sequence[Action], probs: np.ndarray, prefer: tuple[str, ...], rng: RandomSource
 ) -> int:
     """The first preferred label among the tied best actions, else a draw from `probs`."""
-    tied = {options[i].label: i for i in np.flatnonzero(probs > 0)}
+    tied = {options[i].label: i for i in np.flatnonzero(probs > 0).tolist()}
     if len(tied) > 1:
         for label in prefer:
             if label in tied:
-                return int(tied[label])
+                return tied[label]
     return _pick(probs, rng)
 
 
