@@ -1,0 +1,140 @@
+"""The robot builds the paper's structures by friction grasps, checked through perception."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from planner.errors import BlockFell, GraspLost, UnreachableTarget
+from planner.pick_place import PickPlace
+from ppbr.blocks import canonical
+from sim.perception import LatticeFrame, perceive
+from sim.world import WORKSPACE, World, yaw_quat
+
+pytestmark = pytest.mark.slow
+
+# The paper's states and goals (SPEC §2), each in a gravity-buildable order.
+STRUCTURES: dict[str, list[tuple[int, int, int]]] = {
+    "PartialUp": [(0, 0, 0), (0, 0, 1)],
+    "PartialSide": [(0, 0, 0), (1, 0, 0)],
+    "T": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1)],
+    "L": [(0, 0, 0), (0, 0, 1), (0, 0, 2), (1, 0, 0)],
+}
+STILL = 1e-3  # blocks already built move less than this while the next one is placed
+
+
+@pytest.fixture(scope="module")
+def world() -> World:
+    return World.load()
+
+
+@pytest.fixture(scope="module")
+def planner() -> PickPlace:
+    return PickPlace()
+
+
+def _random_frame(rng: np.random.Generator) -> LatticeFrame:
+    return LatticeFrame.on_table(
+        rng.uniform(*WORKSPACE.x), rng.uniform(*WORKSPACE.y), rng.uniform(-math.pi, math.pi)
+    )
+
+
+@pytest.mark.parametrize("name", list(STRUCTURES))
+def test_robot_builds_structure_from_random_anchor(
+    world: World, planner: PickPlace, name: str
+) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)))
+    frame = _random_frame(rng)
+    world.reset(1)
+    built: dict[str, tuple[int, int, int]] = {}
+    for cell, block in zip(STRUCTURES[name], world.block_ids("robot"), strict=False):
+        before = {b: world.block_pose(b)[0] for b in built}
+        pos, yaw = frame.cell_to_world(cell)
+        result = planner.place_block(world, block, pos, yaw)
+        built[block] = cell
+        for other, old in before.items():
+            moved = np.linalg.norm(world.block_pose(other)[0] - old)
+            assert moved < STILL, f"{other} moved {moved * 1e3:.2f} mm while placing {block}"
+        assert result.position_error < 0.002, f"{block} at {cell}: {result}"
+        assert result.yaw_error < math.radians(1.0)
+        seen = perceive(world, near=np.asarray(frame.origin))
+        assert seen.faults == {}
+        assert seen.state == canonical(built.values())
+        assert set(seen.cells) == set(built)
+    assert seen.state == canonical(STRUCTURES[name])
+    assert all(w.number == 0 for w in world.data.warning)
+
+
+def test_target_out_of_reach_is_unreachable(world: World, planner: PickPlace) -> None:
+    world.reset(2)
+    with pytest.raises(UnreachableTarget):
+        planner.place_block(world, "cube_r0", np.array([1.05, 0.0, 0.025]), 0.0)
+    assert world.on_supply("cube_r0")
+
+
+def test_cell_between_perpendicular_neighbours_is_unreachable(
+    world: World, planner: PickPlace
+) -> None:
+    # Neighbours along x and along y leave the jaws no axis to close on.
+    world.reset(3)
+    centre = np.array([0.5, 0.0, 0.025])
+    world.set_block_pose("cube_h0", centre + [0.05, 0, 0])
+    world.set_block_pose("cube_h1", centre + [0, 0.05, 0])
+    with pytest.raises(UnreachableTarget):
+        planner.place_block(world, "cube_r0", centre, 0.0)
+
+
+def test_toppled_block_is_reported(world: World, planner: PickPlace) -> None:
+    world.reset(4)
+    pos, _ = world.block_pose("cube_r3")
+    on_side = np.array([math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0])
+    world.set_block_pose("cube_r3", pos, on_side)
+    world.settle(1.0)
+    with pytest.raises(BlockFell):
+        planner.place_block(world, "cube_r3", np.array([0.5, 0.0, 0.025]), 0.0)
+
+
+def test_too_heavy_a_block_slips_out_and_is_retried_once(world: World) -> None:
+    # 4 kg is beyond what the 5 N pads can hold by friction: the grasp slips on every lift.
+    planner = PickPlace()
+    world.reset(5)
+    body = world.body_id("cube_r1")
+    mass, inertia = world.model.body_mass[body], world.model.body_inertia[body].copy()
+    world.model.body_mass[body] = 4.0
+    world.model.body_inertia[body] = inertia * 4.0 / mass
+    mujoco.mj_setConst(world.model, world.data)  # derived masses and constraint scaling
+    attempts = []
+    original = planner._attempt
+
+    def counting(*args, **kwargs):
+        attempts.append(1)
+        return original(*args, **kwargs)
+
+    planner._attempt = counting  # type: ignore[method-assign]
+    try:
+        with pytest.raises(GraspLost):
+            planner.place_block(world, "cube_r1", np.array([0.5, 0.0, 0.025]), 0.0)
+    finally:
+        world.model.body_mass[body], world.model.body_inertia[body] = mass, inertia
+        mujoco.mj_setConst(world.model, world.data)
+    assert len(attempts) == 2
+
+
+def test_placement_at_a_yawed_target_takes_the_targets_yaw(
+    world: World, planner: PickPlace
+) -> None:
+    world.reset(6)
+    target_yaw = math.radians(37.0)
+    result = planner.place_block(world, "cube_r2", np.array([0.55, 0.08, 0.025]), target_yaw)
+    _, quat = world.block_pose("cube_r2")
+    assert result.yaw_error < math.radians(1.0)
+    assert result.position_error < 0.002
+    # Cross-check the reported error against the pose itself (mod 90 deg).
+    expected = yaw_quat(target_yaw)
+    dot = abs(float(np.dot(quat, expected)))
+    quarter_turns = [abs(float(np.dot(quat, yaw_quat(target_yaw + k * math.pi / 2))))
+                     for k in range(4)]
+    assert max(quarter_turns + [dot]) > math.cos(math.radians(1.0) / 2)
