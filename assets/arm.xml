@@ -9,14 +9,18 @@
     and fingers first in qpos, gripper last in ctrl) lines up with the full scene.
 
     The compiler and option settings below are global once included: the scene must write
-    angles in radians and should not override timestep, cone or impratio.
+    angles in radians, and whatever it sets in its own <option> after the include wins.
   -->
   <compiler angle="radian" autolimits="true"/>
 
   <!--
-    timestep 2 ms: friction grasps of a 0.1 kg cube with box pads stay stable at this step with
-    elliptic cones; impratio 10 makes the friction constraints stiff relative to the normal
-    ones so a held cube creeps by well under a millimetre per second instead of sliding.
+    Settings the friction grasp needs (the scene repeats the first four):
+    - timestep 2 ms with elliptic cones and impratio 10: a 0.1 kg cube held by two box pads
+      stays in the grasp; impratio 50 made the same grasp blow up in the first lift.
+    - noslip_iterations 3: without it the held cube slipped 5.2 mm down the pads (and 3.6 mm
+      across them) over a lift, a 0.5 m transport and three 10 cm up-and-down moves; with it,
+      1.7 mm and 0.4 mm. The planner's pre-release correction removes the rest. It cost no
+      measurable real-time factor here (20.7 vs 20.8 over the same placements).
   -->
   <option timestep="0.002" cone="elliptic" impratio="10" integrator="implicitfast"
           noslip_iterations="3"/>
@@ -25,12 +29,15 @@
     <default class="arm">
       <joint armature="0.1" damping="1"/>
       <!-- Links collide with blocks and the table (contype 0, conaffinity 1) but never with
-           each other: the IK keeps the arm out of self-collision, and skipping link pairs
-           keeps the physics fast. -->
+           each other: the top-down poses of pick-and-place never fold links onto each other,
+           and skipping link pairs keeps the physics fast. -->
       <geom type="capsule" contype="0" conaffinity="1" condim="3" density="1000"
             rgba="0.92 0.92 0.95 1"/>
-      <!-- kv near kp/40: measured to track a moving target within about 2 cm, while kv near
-           kp/10 lags 7-8 cm (issue 4). Torque limits are the Panda's. -->
+      <!-- kv = kp/40. A position servo trails a moving target by (kv + damping) / kp times
+           its speed: measured on a 0.47 m tool move at 0.25 m/s average, the tool trailed by
+           up to 45 mm with kv = kp/10 and 10 mm with kp/40. The planner also leads the target
+           by that lag (planner/motion.py), which brings both to 2 mm; kp/40 keeps the
+           residual small if the lead is left out. Torque limits are the Panda's. -->
       <position kp="4000" kv="100" forcerange="-87 87"/>
       <default class="wrist">
         <position kp="2000" kv="50" forcerange="-12 12"/>
