@@ -223,7 +223,7 @@ class Episode:
         *,
         rrd_path: str | Path | None = None,
         video_path: str | Path | None = None,
-        image_every: int = 250,
+        image_every: int = 500,
         progress: ProgressFn | None = None,
         policy_seed: int | tuple[int, ...] | None = None,
     ) -> None:
@@ -257,12 +257,15 @@ class Episode:
         )
 
     def _observe(self, world: Any) -> None:
-        if self._recorder is not None:
-            self._recorder.record_step(world.data)
-            if self._camera is not None and self._recorder.step_count % self.image_every == 1:
-                self._recorder.log_image(self._camera.render(world.data))
         if self._video is not None:
             self._video.maybe_capture(world.data)
+        if self._recorder is not None:
+            self._recorder.record_step(world.data)
+            if self._recorder.step_count % self.image_every == 1:
+                if self._video is not None and self._video.last_frame is not None:
+                    self._recorder.log_image(self._video.last_frame[::2, ::2])
+                elif self._camera is not None:
+                    self._recorder.log_image(self._camera.render(world.data))
 
     # -- the episode ---------------------------------------------------------------------
     def run(self) -> EpisodeResult:
@@ -352,10 +355,11 @@ class Episode:
             )
             self._event(f"scenario {s.name}: robot {s.robot}, human {s.human}, "
                         f"true goal {s.true_goal}, prior {s.prior_dict()}, seed {s.seed}")
-            try:
-                self._camera = Camera(world.model, "front34", 320, 240)
-            except VideoError as exc:
-                self._event(f"no camera images in this recording: {exc}", "WARN")
+            if self.video_path is None:  # with a video, its frames are reused
+                try:
+                    self._camera = Camera(world.model, "front34", 320, 240)
+                except VideoError as exc:
+                    self._event(f"no camera images in this recording: {exc}", "WARN")
         if self.video_path is not None:
             self._video = VideoWriter(self.video_path, world.model, camera="front34")
             self._overlay(self.scenario.prior_dict(), "starting", [])

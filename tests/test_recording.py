@@ -163,7 +163,7 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     assert _rows(chunks, "/belief/r1/T") == robot_turns == 2
     assert _rows(chunks, "/belief/r3/L") == robot_turns
     assert _rows(chunks, "/symbolic/cells") == len(result.steps) == 4
-    assert _rows(chunks, "/camera/image") >= steps // 250 - 1
+    assert _rows(chunks, "/camera/image") >= steps // 500 - 1
     _, texts = _column(chunks, "/log", "TextLog:text")
     assert any("side@inline-h2" in t for t in texts)
     assert "built T" in texts[-1]

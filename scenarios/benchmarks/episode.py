@@ -53,6 +53,10 @@ def _time_variant(name: str, record: bool, video: bool, repeat: int, out: Path) 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Time the four variants; print a table unless `args.json`."""
     repeat = getattr(args, "repeat", None) or 1
+    import imageio_ffmpeg  # noqa: F401 - import costs are not the variants' costs
+    import rerun  # noqa: F401
+    import trimesh  # noqa: F401
+
     with tempfile.TemporaryDirectory(prefix="ppbr-bench-") as tmp:
         timings = {
             name: _time_variant(name, record, video, repeat, Path(tmp))
