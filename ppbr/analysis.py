@@ -103,7 +103,11 @@ def zero_cost_pedagogy(game: AssistanceGame, leverage: Leverage) -> bool:
 
 
 def action_separable(game: AssistanceGame, leverage: Leverage) -> bool:
-    """Def. 4 applied to a leverage map: fully populated and zero-cost."""
+    """Def. 4 applied to a leverage map: fully populated and zero-cost.
+
+    A Def. 2 map is fully populated iff no two goals' optimal sets meet, and then it equals
+    those sets: this is both of Algorithm 1's early exits.
+    """
     return zero_cost_pedagogy(game, leverage)
 
 
@@ -141,8 +145,7 @@ def ppbr(game: AssistanceGame, beta_r: float) -> PPBRResult:
     values = h2_values(game, math.inf, beta_r, "paper")
     sets = optimal_sets(game, values)
     leverage = leverage_from_sets(sets)
-    # Algorithm 1's two early exits: an action H2-optimal for two goals, or a costly one.
-    separable = leverage == sets and zero_cost_pedagogy(game, leverage)
+    separable = action_separable(game, leverage)
     # R3 from the same Q^H2 (one pass each), as r3_posterior / r3_policy at β^H = inf would.
     posterior = boltzmann_posterior(game.prior, values, math.inf)
     return PPBRResult(

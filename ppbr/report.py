@@ -77,7 +77,7 @@ def analysis_report(
         },
         "h2_optimal": _sets(h2_sets, game),
         "leverage": _sets(leverage, game),
-        "action_separable": action_separable(game, leverage) and leverage == h2_sets,
+        "action_separable": action_separable(game, leverage),
         "algorithm1": {
             "action_separable": limit.action_separable,
             "leverage": _sets(limit.leverage, game),

@@ -26,7 +26,18 @@ import numpy as np
 
 from ppbr import levels
 from ppbr.analysis import PPBRResult, ppbr
-from ppbr.blocks import Action, Canonical, actions, build_game, canonical, goal_set, robot_actions
+from ppbr.blocks import (
+    NONE_LABEL,
+    Action,
+    Canonical,
+    GoalError,
+    actions,
+    build_game,
+    canonical,
+    goal_set,
+    prior_vector,
+    robot_actions,
+)
 from ppbr.game import AssistanceGame
 from ppbr.logspace import check_beta
 
@@ -262,12 +273,12 @@ class LevelRobot:
         """Update the belief from the human's action, then choose a placement or abstain."""
         state = canonical(state_before)
         game = _game(self.goals, state, self.belief, self.params.gamma)
-        labels = [a.successor for a in actions(state)]
+        legal = [a.successor for a in actions(state)]
         after = canonical(human_action.successor)
-        if after not in labels:
+        if after not in legal:
             belief = dict(self.belief)
             return RobotDecision(None, belief, belief, belief, True, "not a legal placement")
-        h = labels.index(after)
+        h = legal.index(after)
         table = _levels(game, self.params)
         r1 = _as_dict(self.goals, table["r1"][h])
         r3 = _as_dict(self.goals, table["r3"][h])
@@ -276,7 +287,7 @@ class LevelRobot:
         if off and self.abstain_off_model:
             return RobotDecision(None, r1, r3, self.belief, True, f"abstain: {why}")
         options = robot_actions(after, self.size)
-        if len(options) == 1 and options[0].label == "none":
+        if len(options) == 1 and options[0].label == NONE_LABEL:
             return RobotDecision(None, r1, r3, self.belief, off, f"{why}; goal size reached")
         values = levels.expected_team_values(game, np.tile(posterior, (game.n_human, 1)))[h]
         choice = _tie_break(options, levels.softmax(values, math.inf), self.prefer, rng)
@@ -335,15 +346,10 @@ def make_robot(
     `true_goal` (oracle, required), `abstain_off_model` (default True), `prefer` (action
     labels, most preferred first, that break exact ties among the best actions; default ())."""
     names, _ = goal_set(goals)
-    if isinstance(prior, Mapping):
-        belief = {g: float(prior[g]) for g in names} if set(prior) == set(names) else None
-        if belief is None:
-            raise PolicyError(f"prior {dict(prior)} must name exactly the goals {list(names)}")
-    else:
-        values = [float(p) for p in prior]
-        if len(values) != len(names):
-            raise PolicyError(f"prior {values} needs one entry per goal {list(names)}")
-        belief = dict(zip(names, values, strict=True))
+    try:
+        belief = dict(zip(names, prior_vector(prior, names), strict=True))
+    except GoalError as exc:
+        raise PolicyError(str(exc)) from None
     if any(p < 0 for p in belief.values()) or abs(sum(belief.values()) - 1.0) > 1e-9:
         raise PolicyError(f"prior {belief} is not a distribution")
     if name not in ROBOTS:

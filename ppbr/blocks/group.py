@@ -74,9 +74,3 @@ def to_canonical(cells: Iterable[Cell]) -> Transform:
         if sigma.apply_all(structure) == target:
             return sigma
     raise AssertionError("no rotation reaches the canonical form")  # unreachable by definition
-
-
-def orientations(cells: Iterable[Cell]) -> tuple[Canonical, ...]:
-    """The distinct normalised images of a structure under the four rotations."""
-    structure = as_structure(cells)
-    return tuple(sorted({normalise(rotate(c, k) for c in structure) for k in range(4)}))

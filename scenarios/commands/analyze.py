@@ -13,12 +13,12 @@ import json
 import math
 from typing import Any
 
-from ppbr.analysis import action_separable, leverage_from_sets, optimal_sets
+from ppbr.analysis import action_separable, leverage_map
 from ppbr.blocks import BlocksError, build_game, canonical, enumerate_structures, library
 from ppbr.blocks.library import STATES, parse_state
 from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
-from ppbr.levels import CONVENTIONS, h2_values
+from ppbr.levels import CONVENTIONS
 from ppbr.paper_game import paper_game
 from ppbr.report import analysis_report
 from scenarios.commands.posterior import parse_beta, parse_prior
@@ -105,9 +105,8 @@ def separability(
     game: AssistanceGame, beta_h: float, beta_r: float, convention: str
 ) -> tuple[bool, dict[str, list[str]]]:
     """Def. 4 at (β^H, β^R, convention), as `analysis_report` decides it, and the leverage."""
-    sets = optimal_sets(game, h2_values(game, beta_h, beta_r, convention))
-    leverage = leverage_from_sets(sets)
-    separable = leverage == sets and action_separable(game, leverage)
+    leverage = leverage_map(game, beta_r, beta_h, convention)
+    separable = action_separable(game, leverage)
     ordered = {g: [a for a in game.human_actions if a in leverage[g]] for g in game.goals}
     return bool(separable), ordered
 

@@ -18,7 +18,7 @@ from typing import Any
 from ppbr.blocks import BlocksError, goal_set
 from ppbr.blocks.library import parse_state
 from ppbr.errors import PPBRError
-from scenarios.commands.analyze import parse_gamma, split_names
+from scenarios.commands.analyze import _cli_error, parse_gamma, split_names
 from scenarios.commands.posterior import parse_beta
 from scenarios.policies import HUMANS, ROBOTS, PolicyError
 
@@ -74,12 +74,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
     parser.set_defaults(func=_run)
-
-
-def _cli_error(message: str) -> Exception:
-    from scenarios.cli import CliError
-
-    return CliError(message)
 
 
 @dataclass(frozen=True)
