@@ -29,7 +29,7 @@ from planner.grasp import (
 )
 from planner.ik import ArmIk, IkStats, Obstacle
 from planner.motion import Mover
-from planner.poses import QUARTER, quat_tilt, quat_yaw, tool_squeeze_angle, wrap, yaw_error
+from planner.poses import quat_tilt, quat_yaw, tool_squeeze_angle, yaw_error
 from planner.trajectory import ToolPose, line
 from sim.world import BLOCK_EDGE, World
 
@@ -41,7 +41,6 @@ class PlaceSettings:
     """Heights, speeds and tolerances of a placement (metres, seconds, radians)."""
 
     travel_clearance: float = 0.04  # held cube's bottom above the tallest block in transit
-    approach_height: float = 0.04  # held cube's bottom above its target while aligning
     release_gap: float = 0.0  # held cube's bottom above its support when let go
     side_gap: float = 0.003  # distance kept from same-layer neighbours while lowering
     pregrasp_height: float = 0.06  # tool above the cube before descending on it
@@ -148,71 +147,89 @@ class PickPlace:
     def _attempt(
         self, world: World, mover: Mover, block_id: str, target_pos: np.ndarray, target_yaw: float
     ) -> None:
-        s = self.settings
-        idx = mover.index
+        """One try: pick the cube where it lies, put it down on the target, let go, check."""
         others = [world.block_pose(b)[0] for b in world.block_ids() if b != block_id]
         self.ik.set_obstacles(
             [Obstacle(*world.block_pose(b), BLOCK_EDGE / 2) for b in world.block_ids()
              if b != block_id]
         )
+        place_angles = free_squeeze_angles(target_pos, target_yaw, others, BLOCK_EDGE)
+        if not place_angles:
+            raise UnreachableTarget(
+                f"target {np.round(target_pos, 3).tolist()} has neighbours across both axes: "
+                "no room for the jaws"
+            )
+        travel_z = self._travel_height(world, block_id, target_pos)
+        tool, offset = self._pick(world, mover, block_id, others, travel_z)
+        grip_yaw = yaw_error(quat_yaw(world.block_pose(block_id)[1]), tool.squeeze)
+        place_squeeze = closest(place_angles, natural_squeeze(target_pos)) - grip_yaw
+        self._deliver(world, mover, tool, block_id, offset, target_pos, target_yaw,
+                      place_squeeze, away_from_neighbours(target_pos, others, BLOCK_EDGE))
+        # Release and retreat.
+        mover.jaws(mover.index.jaw(world.data) + self.settings.open_travel, 0.2)
+        mover.wait(0.1)
+        self._let_go(world, mover)
+        self._verify(world, block_id, target_pos, target_yaw)
+
+    def _pick(
+        self, world: World, mover: Mover, block_id: str, others: list[np.ndarray],
+        travel_z: float,
+    ) -> tuple[ToolPose, np.ndarray]:
+        """Approach, descend, grasp and lift; returns the tool pose and the cube's offset."""
+        s = self.settings
+        idx = mover.index
         cube_pos, cube_quat = world.block_pose(block_id)
         if quat_tilt(cube_quat) > TILT_LIMIT:
             tilt = math.degrees(quat_tilt(cube_quat))
             raise BlockFell(f"{block_id} is not upright ({tilt:.0f} deg)")
         pick_angles = free_squeeze_angles(cube_pos, quat_yaw(cube_quat), others, BLOCK_EDGE)
-        place_angles = free_squeeze_angles(target_pos, target_yaw, others, BLOCK_EDGE)
         if not pick_angles:
-            raise GraspLost(f"{block_id} has neighbours on every side; no room for the jaws")
-        if not place_angles:
-            raise UnreachableTarget(
-                f"target {np.round(target_pos, 3).tolist()} has neighbours across both axes"
-            )
-        pick_squeeze = closest(pick_angles, natural_squeeze(cube_pos))
-
-        travel_z = self._travel_height(world, block_id, target_pos)
-        tool = self._tool_now(world, idx)
-        # Approach: up to travel height, over the cube, then down onto it with open jaws.
+            raise UnreachableTarget(f"{block_id} has neighbours across both axes: no room to grip")
+        squeeze = closest(pick_angles, natural_squeeze(cube_pos))
+        tool = self._commanded_tool(mover)
         mover.jaws(GRIPPER_OPEN, 0.1)
-        above_cube = ToolPose(cube_pos + [0, 0, s.pregrasp_height], pick_squeeze)
+        above_cube = ToolPose(cube_pos + [0, 0, s.pregrasp_height], squeeze)
         tool = self._move(mover, tool, tool.at_height(max(tool.pos[2], travel_z)))
         tool = self._move(mover, tool, above_cube.at_height(max(travel_z, above_cube.pos[2])))
         tool = self._move(mover, tool, above_cube)
-        tool = self._move(mover, tool, ToolPose(cube_pos.copy(), pick_squeeze), s.fine_speed)
+        tool = self._move(mover, tool, ToolPose(cube_pos.copy(), squeeze), s.fine_speed)
         mover.converge()
-        # Grasp.
         mover.jaws(GRIPPER_CLOSED, s.close_time)
         mover.wait(0.2)
         if idx.jaw(world.data) < JAW_HOLDING_MIN:
             raise GraspLost(f"jaws closed on nothing at {block_id}")
-        # Lift and transport, turning the cube onto the target's yaw on the way.
         tool = self._move(mover, tool, tool.at_height(travel_z), s.fine_speed * 2)
         mover.converge()
         offset = self._held_offset(world, idx, block_id)
         if np.linalg.norm(offset) > s.slip_limit:
             raise GraspLost(f"{block_id} slipped {np.linalg.norm(offset) * 1e3:.0f} mm in the lift")
-        grip_yaw = yaw_error(quat_yaw(world.block_pose(block_id)[1]), tool.squeeze)
-        place_squeeze = closest(place_angles, natural_squeeze(target_pos)) - grip_yaw
-        # A cube lowered flush against a neighbour catches on it and turns in the grasp, so
-        # it comes down `side_gap` away from its same-layer neighbours and slides in at the
-        # bottom; it is aligned (from its measured pose) above the structure and again there.
-        standoff = s.side_gap * away_from_neighbours(target_pos, others, BLOCK_EDGE)
+        return tool, offset
+
+    def _deliver(
+        self, world: World, mover: Mover, tool: ToolPose, block_id: str, offset: np.ndarray,
+        target_pos: np.ndarray, target_yaw: float, squeeze: float, away: np.ndarray,
+    ) -> None:
+        """Transport, align, lower and align again, ending with the cube on its target.
+
+        A cube lowered flush against a neighbour catches on it and turns in the grasp, so it
+        comes down `side_gap` away from its same-layer neighbours (direction `away`) and
+        slides in at the bottom. It is aligned from its measured pose above the structure and
+        again just above its support.
+        """
+        s = self.settings
+        standoff = s.side_gap * away
         high = target_pos + standoff
-        high[2] = travel_z + offset[2]
-        tool = self._move(mover, tool, ToolPose(high - offset, place_squeeze))
-        self._check_held(world, idx, block_id)
+        high[2] = tool.pos[2] + offset[2]
+        tool = self._move(mover, tool, ToolPose(high - offset, squeeze))
+        self._check_held(world, mover.index, block_id)
         tool = self._correct(world, mover, tool, block_id, high, target_yaw, 1)
         low = target_pos + standoff + [0, 0, s.release_gap]
         tool = self._move(mover, tool, tool.moved(low - high), s.fine_speed)
         tool = self._correct(world, mover, tool, block_id, low, target_yaw, s.corrections)
         if np.any(standoff):
-            tool = self._move(mover, tool, tool.moved(-standoff), s.fine_speed)
+            self._move(mover, tool, tool.moved(-standoff), s.fine_speed)
             mover.converge()
-        self._check_held(world, idx, block_id)
-        # Release and retreat.
-        mover.jaws(idx.jaw(world.data) + s.open_travel, 0.2)
-        mover.wait(0.1)
-        self._let_go(world, mover)
-        self._verify(world, block_id, target_pos, target_yaw)
+        self._check_held(world, mover.index, block_id)
 
     # --- steps ----------------------------------------------------------------------------
 
@@ -313,5 +330,3 @@ class PickPlace:
         moved = [float(np.linalg.norm(world.block_pose(b)[0] - p)) for b, p in before.items()]
         return max(moved, default=0.0)
 
-
-__all__ = ["PickPlace", "PlaceResult", "PlaceSettings", "PlannerError", "QUARTER", "wrap"]
