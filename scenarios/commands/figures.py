@@ -7,6 +7,7 @@ import csv
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -108,6 +109,24 @@ def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[float]]
         writer.writerows(rows)
 
 
+def _shades(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n oranges (R1 curves) and n greens (R3 curves), light to dark."""
+    import matplotlib.pyplot as plt
+
+    levels = np.linspace(0.35, 0.95, n)
+    return plt.get_cmap("Oranges")(levels), plt.get_cmap("Greens")(levels)
+
+
+def _save(fig: Any, png: Path) -> Path:
+    """Lay out, write at 130 dpi and close a figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(png, dpi=130)
+    plt.close(fig)
+    return png
+
+
 def figure1(out: Path, n: int, convention: str) -> list[Path]:
     import matplotlib.pyplot as plt
 
@@ -115,9 +134,7 @@ def figure1(out: Path, n: int, convention: str) -> list[Path]:
     csv_path = out / "fig1_prior_to_posterior.csv"
     write_csv(csv_path, ["prior", "beta_h", "r1", "r3"], [list(r.values()) for r in rows])
     fig, ax = plt.subplots(figsize=(7, 5))
-    oranges = plt.get_cmap("Oranges")(np.linspace(0.35, 0.95, len(FIG1_BETA_H)))
-    greens = plt.get_cmap("Greens")(np.linspace(0.35, 0.95, len(FIG1_BETA_H)))
-    for beta_h, c1, c3 in zip(FIG1_BETA_H, oranges, greens, strict=True):
+    for beta_h, c1, c3 in zip(FIG1_BETA_H, *_shades(len(FIG1_BETA_H)), strict=True):
         sel = [r for r in rows if r["beta_h"] == beta_h]
         x = [r["prior"] for r in sel]
         ax.plot(x, [r["r1"] for r in sel], color=c1, label=rf"R1 (IOC), $\beta^H$={beta_h:g}")
@@ -134,11 +151,7 @@ def figure1(out: Path, n: int, convention: str) -> list[Path]:
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)
     ax.legend(fontsize=7, ncol=2, loc="lower right")
-    png = out / "fig1_prior_to_posterior.png"
-    fig.tight_layout()
-    fig.savefig(png, dpi=130)
-    plt.close(fig)
-    return [png, csv_path]
+    return [_save(fig, out / "fig1_prior_to_posterior.png"), csv_path]
 
 
 def figure2(out: Path, n: int, convention: str) -> list[Path]:
@@ -148,9 +161,7 @@ def figure2(out: Path, n: int, convention: str) -> list[Path]:
     csv_path = out / "fig2_posterior_vs_beta_h.csv"
     write_csv(csv_path, ["beta_h", "prior", "r1", "r3"], [list(r.values()) for r in rows])
     fig, ax = plt.subplots(figsize=(9, 5))
-    oranges = plt.get_cmap("Oranges")(np.linspace(0.35, 0.95, len(FIG2_PRIORS)))
-    greens = plt.get_cmap("Greens")(np.linspace(0.35, 0.95, len(FIG2_PRIORS)))
-    for b, c1, c3 in zip(FIG2_PRIORS, oranges, greens, strict=True):
+    for b, c1, c3 in zip(FIG2_PRIORS, *_shades(len(FIG2_PRIORS)), strict=True):
         sel = [r for r in rows if r["prior"] == b]
         x = [r["beta_h"] for r in sel]
         ax.plot(x, [r["r1"] for r in sel], "--", color=c1, label=f"R1 (IOC), b(T)={b:g}")
@@ -164,11 +175,7 @@ def figure2(out: Path, n: int, convention: str) -> list[Path]:
     )
     ax.set_ylim(0, 1.02)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    png = out / "fig2_posterior_vs_beta_h.png"
-    fig.tight_layout()
-    fig.savefig(png, dpi=130)
-    plt.close(fig)
-    return [png, csv_path]
+    return [_save(fig, out / "fig2_posterior_vs_beta_h.png"), csv_path]
 
 
 def figure3(out: Path, n: int, convention: str) -> list[Path]:
@@ -199,14 +206,11 @@ def figure3(out: Path, n: int, convention: str) -> list[Path]:
     ax.set_ylabel(r"human rationality $\beta^H$")
     ax.set_title(
         f"R3 posterior at PartialUp, prior b(T) = {HEATMAP_PRIOR}, "
-        rf"$\kappa$ = {kappa(HEATMAP_PRIOR):.3f}" f"\n{CONVENTION_NOTE[convention]}"
+        rf"$\kappa$ = {kappa(HEATMAP_PRIOR):.3f}"
+        f"\n{CONVENTION_NOTE[convention]}"
     )
     ax.legend(fontsize=7, loc="upper left", facecolor="lightgray")
-    png = out / "fig3_r3_heatmap.png"
-    fig.tight_layout()
-    fig.savefig(png, dpi=130)
-    plt.close(fig)
-    return [png, csv_path]
+    return [_save(fig, out / "fig3_r3_heatmap.png"), csv_path]
 
 
 def write_figures(out: Path, resolution: int, convention: str) -> list[Path]:
