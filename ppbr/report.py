@@ -47,7 +47,8 @@ def analysis_report(
 
     `h2_optimal`, `leverage` and `action_separable` use Q^H2 at the given β^H, β^R and
     convention (at the defaults this is exactly Algorithm 1); `algorithm1` is always the
-    β^H → ∞ result at β^R. Posteriors are after each observed action at the given β^H.
+    β^H → ∞ result at β^R, and None where Algorithm 1 is undefined (β^R = 0 or inf).
+    Posteriors are after each observed action at the given β^H.
     """
     beta_r = check_beta(beta_r, "beta_r")
     beta_h = check_beta(beta_h, "beta_h")
@@ -55,7 +56,7 @@ def analysis_report(
     q_h2 = h2_values(game, beta_h, beta_r, convention)
     h2_sets = optimal_sets(game, q_h2)
     leverage = leverage_from_sets(h2_sets)
-    limit = ppbr(game, beta_r)
+    limit = ppbr(game, beta_r) if 0.0 < beta_r < math.inf else None
     off_r3 = off_model(game, "r3", beta_r, convention, beta_h)
     off_r1 = off_model(game, "r1")
     policy = r3_policy(game, beta_h, beta_r, convention)
@@ -78,10 +79,9 @@ def analysis_report(
         "h2_optimal": _sets(h2_sets, game),
         "leverage": _sets(leverage, game),
         "action_separable": action_separable(game, leverage),
-        "algorithm1": {
-            "action_separable": limit.action_separable,
-            "leverage": _sets(limit.leverage, game),
-        },
+        "algorithm1": None
+        if limit is None
+        else {"action_separable": limit.action_separable, "leverage": _sets(limit.leverage, game)},
         "r3_posterior": _by_action(game, r3_posterior(game, beta_h, beta_r, convention)),
         "r3_policy": {
             a: {r: float(p) for r, p in zip(labels, row, strict=False)}

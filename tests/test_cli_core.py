@@ -164,3 +164,21 @@ def test_analysis_report_flags_off_model_actions() -> None:
     assert report["off_model"]["w"] is True  # type: ignore[index]
     # Equal regret under both goals and one optimal action each: the limit is the prior.
     assert report["ioc_ceiling"]["w"] == pytest.approx({"a": 0.4, "b": 0.6})  # type: ignore[index]
+
+
+@pytest.mark.parametrize("beta_r", ["0", "inf"])
+def test_analyze_accepts_every_beta_r_and_omits_algorithm1_outside_it(
+    capsys: pytest.CaptureFixture[str], beta_r: str
+) -> None:
+    # --beta-r takes [0, inf] like every β; Algorithm 1 is defined for finite β^R > 0 only.
+    r = run_json(
+        capsys, "analyze", "--game", "paper", "--prior", "0.2", "--beta-r", beta_r, "--json"
+    )
+    assert r["algorithm1"] is None
+    for action, posterior in r["r3_posterior"].items():  # type: ignore[union-attr]
+        assert math.isclose(sum(posterior.values()), 1.0), action
+    finite = run_json(capsys, "analyze", "--game", "paper", "--prior", "0.2", "--json")
+    assert finite["algorithm1"] == {
+        "action_separable": True,
+        "leverage": {"T": ["side"], "L": ["up"]},
+    }
