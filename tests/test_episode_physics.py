@@ -157,3 +157,30 @@ def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
         "symbolic_success_rate": pytest.approx(1 / 3), "agree": 1, "disagree": 1,
     }]
     assert ps.world_seed((0, 1, 2)) == ps.world_seed((0, 1, 2)) != ps.world_seed((0, 1, 3))
+
+
+@pytest.mark.slow
+def test_run_command_writes_rrd_and_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from scenarios.cli import main
+
+    code = main(["run", "corrigibility", "--robot", "ioc", "--out", str(tmp_path)])
+    assert code == 0
+    record = json.loads((tmp_path / "ioc.json").read_text())
+    assert {"steps", "built_goal", "success"} <= record.keys()
+    assert record["built_goal"] == "L" and record["success"] is False
+    assert [s["actor"] for s in record["steps"]] == ["human", "robot", "human", "robot"]
+    assert (tmp_path / "ioc.rrd").stat().st_size > 100_000
+    out = capsys.readouterr()
+    assert "up@end-z2" in out.out and "L (failure)" in out.out
+    assert "4/4 blocks" in out.err  # the progress bar
+
+
+def test_run_command_names_bad_values(capsys: pytest.CaptureFixture) -> None:
+    from scenarios.cli import main
+
+    assert main(["run", "no-such-scenario"]) == 2
+    assert "no-such-scenario" in capsys.readouterr().err
+    assert main(["run", "corrigibility", "--robot", "r2d2"]) == 2
+    assert "r2d2" in capsys.readouterr().err
+    assert main(["run", "corrigibility", "--prior", "1.5"]) == 2
+    assert "1.5" in capsys.readouterr().err

@@ -149,3 +149,25 @@ def test_robots_list_defaults_to_the_robot_and_is_validated() -> None:
     with pytest.raises(ScenarioError, match="'robots'"):
         _load(_valid() | {"robots": ["ioc", "r2d2"]})
     assert scenario.load("corrigibility").run_robots() == ("ioc", "ppbr")
+
+
+@pytest.mark.parametrize(
+    ("name", "built"),
+    [
+        ("corrigibility", {"ioc": "L", "ppbr": "T"}),
+        ("literal-human", {"ioc": "L", "ppbr": "T"}),
+        ("four-goals", {"ioc": "L", "ppbr": "T"}),
+    ],
+)
+def test_shipped_scenarios_do_what_their_comments_say(name: str, built: dict[str, str]) -> None:
+    from scenarios.symbolic import run_episode
+
+    s = scenario.load(name)
+    assert s.run_robots() == tuple(built)
+    for robot, goal in built.items():
+        result = run_episode(
+            s.goals, s.true_goal, s.prior_dict(), s.human, robot, seed=s.seed,
+            beta_h=s.beta_h, beta_r=s.beta_r, convention=s.convention, gamma=s.gamma,
+        )
+        assert [st.action for st in result.steps][:3] == ["place", "up", "side"]
+        assert result.built_goal == goal, robot

@@ -154,9 +154,8 @@ def side_by_side(name: str, runs: list[dict[str, Any]]) -> str:
         f"{name}: goals {', '.join(first['goals'])}; true goal {first['true_goal']}; {prior}; "
         f"human {first['human']}; seed {first['seed']}"
     )
-    width = 34
-    lines = [header, f"{'step':<5}{'actor':<7}" + "".join(f"{r['robot']:<{width}}" for r in runs)]
     n_steps = max(len(r["steps"]) for r in runs)
+    table: list[tuple[str, list[str]]] = []
     for i in range(n_steps):
         cells, actor = [], ""
         for run in runs:
@@ -166,10 +165,15 @@ def side_by_side(name: str, runs: list[dict[str, Any]]) -> str:
             step = run["steps"][i]
             actor = step["actor"]
             text = step["action"] or "abstains"
+            if step["decision"] == "fault":
+                text += " (failed)"
             if step["actor"] == "robot":
                 text += f"  [{_belief_text(step['belief'])}]"
             cells.append(text)
-        lines.append(f"{i:<5}{actor:<7}" + "".join(f"{c:<{width}}" for c in cells))
+        table.append((f"{i:<5}{actor:<7}", cells))
+    width = max([30, *(len(c) + 2 for _, cells in table for c in cells)])
+    lines = [header, f"{'step':<5}{'actor':<7}" + "".join(f"{r['robot']:<{width}}" for r in runs)]
+    lines.extend(prefix + "".join(f"{c:<{width}}" for c in cells) for prefix, cells in table)
     outcome = []
     for run in runs:
         mark = "success" if run["success"] else "failure"
