@@ -31,6 +31,8 @@ from ppbr.blocks import (
     Action,
     Canonical,
     GoalError,
+    PlacementError,
+    action_by_label,
     actions,
     build_game,
     canonical,
@@ -205,11 +207,13 @@ class ScriptedHuman:
             raise PolicyError(f"the script {list(self.script)} has no action for turn {self.turn}")
         label = self.script[self.turn]
         self.turn += 1
-        for action in actions(state):
-            if action.label == label:
-                return action
-        available = [a.label for a in actions(state)]
-        raise PolicyError(f"scripted action {label!r} is not available at {state}: {available}")
+        try:
+            return action_by_label(state, label)
+        except PlacementError:
+            available = [a.label for a in actions(state)]
+            raise PolicyError(
+                f"scripted action {label!r} is not available at {state}: {available}"
+            ) from None
 
 
 def make_human(name: str, goals: Sequence[str], true_goal: str, **options: Any) -> Human:
