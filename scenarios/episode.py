@@ -97,6 +97,8 @@ class EpisodeResult:
     faults: list[dict[str, Any]] = field(default_factory=list)
     error: dict[str, str] | None = None
     files: dict[str, str] = field(default_factory=dict)
+    mujoco_warnings: dict[str, int] = field(default_factory=dict)
+    """MuJoCo's warning counters (bad qacc, full contact buffer, ...) that fired, if any."""
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (keys: steps, built_goal, success, ... as the issue lists)."""
@@ -204,6 +206,21 @@ class _Turn:
     actions: list[str] = field(default_factory=list)
     state: tuple[Cell, ...] = ()
     faults: list[dict[str, Any]] = field(default_factory=list)
+
+
+def _warnings(world: Any) -> dict[str, int]:
+    """Non-zero MuJoCo warning counters of the world's data, by warning name."""
+    if world is None:
+        return {}
+    import mujoco
+
+    names = [n for n in mujoco.mjtWarning.__members__ if n != "mjNWARNING"]
+    counts = {
+        name.removeprefix("mjWARN_").lower(): int(world.data.warning[int(value)].number)
+        for name, value in mujoco.mjtWarning.__members__.items()
+        if name in names
+    }
+    return {k: v for k, v in counts.items() if v}
 
 
 def _cells(state: Any) -> list[list[int]]:
@@ -331,6 +348,7 @@ class Episode:
                 for k, v in (("rrd", self.rrd_path), ("video", self.video_path))
                 if v is not None
             },
+            mujoco_warnings=_warnings(world),
         )
         return result
 

@@ -52,6 +52,7 @@ def test_corrigibility_in_physics(robot: str, built: str) -> None:
     result = episode.run_episode(s)
     assert result.status == "ok", result.error
     assert result.robot_placer == "planner"
+    assert result.mujoco_warnings == {}
     assert result.built_goal == built
     assert result.success == (built == "T")
     # the paper's path: the robot's first block goes up (PartialUp), the human then signals
