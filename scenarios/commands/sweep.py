@@ -233,7 +233,11 @@ def print_tables(result: dict[str, Any], spec: SweepSpec) -> None:
     """Success rate per prior for each (goal set, true goal, human, robot), then cross-play."""
     rows = result["rows"]
     priors = spec.priors
-    print(f"success rate over {spec.episodes} episodes per cell (prior = b(first goal))")
+    prefer = ",".join(spec.robot_options.get("prefer", ())) or "none (random)"
+    print(
+        f"success rate over {spec.episodes} episodes per cell (prior = b(first goal)); "
+        f"robot tie preference: {prefer}"
+    )
     print(
         f"{'goals':<12}{'true':<8}{'human':<7}{'robot':<11}" + "".join(f"{p:>6.2f}" for p in priors)
     )
@@ -292,10 +296,12 @@ def plot(rows: list[dict[str, Any]], spec: SweepSpec, path: Path) -> None:
             ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8, loc="lower right")
     m = spec.model
+    prefer = ",".join(spec.robot_options.get("prefer", ())) or "none (random)"
     fig.suptitle(
         f"symbolic sweep, {spec.episodes} episodes per point; beta_h={m['beta_h']}, "
-        f"beta_r={m['beta_r']}, convention {m['convention']}; dotted: b = 1/3, 2/3",
-        fontsize=10,
+        f"beta_r={m['beta_r']}, convention {m['convention']}, robot tie preference "
+        f"{prefer}; dotted: b = 1/3, 2/3",
+        fontsize=9,
     )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
