@@ -299,7 +299,7 @@ def plot(rows: list[dict[str, Any]], spec: SweepSpec, path: Path) -> None:
     prefer = ",".join(spec.robot_options.get("prefer", ())) or "none (random)"
     fig.suptitle(
         f"symbolic sweep, {spec.episodes} episodes per point; beta_h={m['beta_h']}, "
-        f"beta_r={m['beta_r']}, convention {m['convention']}, robot tie preference "
+        f"beta_r={m['beta_r']}, convention {m['convention']}\nrobot tie preference "
         f"{prefer}; dotted: b = 1/3, 2/3",
         fontsize=9,
     )
