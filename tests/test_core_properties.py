@@ -33,9 +33,7 @@ def games(draw: st.DrawFn, ragged: bool = True) -> AssistanceGame:
     n_h = draw(st.integers(1, 4))
     n_r = draw(st.integers(1, 4))
     sizes = [draw(st.integers(1, n_r)) if ragged else n_r for _ in range(n_h)]
-    q_team = np.array(
-        [[[draw(VALUE) for _ in range(n_r)] for _ in range(n_h)] for _ in range(n_g)]
-    )
+    q_team = np.array([[[draw(VALUE) for _ in range(n_r)] for _ in range(n_h)] for _ in range(n_g)])
     for h, size in enumerate(sizes):
         q_team[:, h, size:] = -math.inf
     q_team = q_team[:, :, : max(sizes)]  # the last axis is as long as the longest row
