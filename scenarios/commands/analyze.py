@@ -19,11 +19,8 @@ from ppbr.blocks.library import STATES, parse_state
 from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS
-from ppbr.paper_game import paper_game
 from ppbr.report import analysis_report
-from scenarios.commands.posterior import parse_beta, parse_prior
-
-GAMES: tuple[str, ...] = ("paper",)
+from scenarios.commands.posterior import make_game, parse_beta, parse_prior
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -169,10 +166,8 @@ def analysis(args: argparse.Namespace) -> dict[str, Any]:
             report["state"] = [list(c) for c in state]
             report["gamma"] = gamma
             return report
-        name = args.game or "paper"
-        if name not in GAMES:
-            raise _cli_error(f"unknown game {name!r}; choose from {', '.join(GAMES)}")
-        return analysis_report(paper_game(first), beta_r, beta_h, args.convention)
+        game = make_game(args.game or "paper", first)
+        return analysis_report(game, beta_r, beta_h, args.convention)
     except PPBRError as exc:
         raise _cli_error(str(exc)) from exc
 
