@@ -379,8 +379,23 @@ class Episode:
                 except VideoError as exc:
                     self._event(f"no camera images in this recording: {exc}", "WARN")
         if self.video_path is not None:
-            self._video = VideoWriter(self.video_path, world.model, camera="front34")
+            self._video = VideoWriter(
+                self.video_path, world.model, camera="front34", keep_clear=self._build_area()
+            )
             self._overlay(self.scenario.prior_dict(), "starting", [])
+
+    def _build_area(self) -> np.ndarray:
+        """World points around the anchor that the video's info panel should not hide."""
+        anchor = self.scenario.anchor_pose()
+        reach = 3 * self.scenario.edge
+        return np.array(
+            [
+                [anchor.x + dx, anchor.y + dy, z]
+                for dx in np.linspace(-reach, reach, 5)
+                for dy in np.linspace(-reach, reach, 5)
+                for z in (0.0, 2 * reach / 3, reach)
+            ]
+        )
 
     def _close_outputs(self, turn: _Turn, status: str, error: dict[str, str] | None) -> None:
         built = self._built_goal(turn.state)

@@ -21,7 +21,8 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 
 WIDTH, HEIGHT, FPS = 640, 480, 30
-PANEL_WIDTH, BAR_WIDTH = 330, 160
+PANEL_WIDTH, BAR_WIDTH = 300, 160
+PANEL_HEIGHT_MAX = 160
 
 
 class VideoError(RuntimeError):
@@ -95,35 +96,79 @@ def _font(size: int) -> Any:
     return ImageFont.load_default(size=size)
 
 
-def draw_overlay(frame: np.ndarray, overlay: Overlay) -> np.ndarray:
-    """The frame with a translucent panel (bottom right): title, belief bars, last actions."""
+CORNERS: tuple[str, ...] = ("bottom-right", "bottom-left", "top-right", "top-left")
+
+
+def project(model: Any, data: Any, camera: str, points: np.ndarray, width: int, height: int
+            ) -> np.ndarray:
+    """Pixel (column, row) of world points in a named camera's image (pinhole, fovy)."""
+    import mujoco
+
+    cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+    if cam < 0:
+        raise VideoError(f"the model has no camera named {camera!r}")
+    rot = np.asarray(data.cam_xmat[cam]).reshape(3, 3)
+    local = (np.asarray(points, dtype=float) - data.cam_xpos[cam]) @ rot  # camera frame
+    focal = (height / 2.0) / np.tan(np.radians(model.cam_fovy[cam]) / 2.0)
+    depth = np.maximum(-local[:, 2], 1e-9)  # the camera looks along its -z
+    return np.stack(
+        [width / 2.0 + focal * local[:, 0] / depth, height / 2.0 - focal * local[:, 1] / depth],
+        axis=1,
+    )
+
+
+def _panel_box(
+    corner: str, size: tuple[int, int], height: int, width: int = PANEL_WIDTH
+) -> tuple[int, int, int, int]:
+    left = 8 if corner.endswith("left") else size[0] - width - 8
+    top = 8 if corner.startswith("top") else size[1] - height - 8
+    return left, top, left + width, top + height
+
+
+def clear_corner(pixels: np.ndarray, size: tuple[int, int] = (WIDTH, HEIGHT)) -> str:
+    """The panel corner that hides the fewest of these pixels (first in CORNERS on ties)."""
+
+    def hidden(corner: str) -> int:
+        x0, y0, x1, y1 = _panel_box(corner, size, PANEL_HEIGHT_MAX)
+        inside = (pixels[:, 0] >= x0) & (pixels[:, 0] <= x1)
+        return int((inside & (pixels[:, 1] >= y0) & (pixels[:, 1] <= y1)).sum())
+
+    return min(CORNERS, key=hidden)
+
+
+def draw_overlay(frame: np.ndarray, overlay: Overlay, corner: str = "bottom-right") -> np.ndarray:
+    """The frame with a translucent panel in a corner: title, belief bars, last actions."""
     from PIL import Image, ImageDraw
 
     image = Image.fromarray(frame).convert("RGBA")
     panel = Image.new("RGBA", image.size, (0, 0, 0, 0))
     draw = ImageDraw.Draw(panel)
-    big, small = _font(18), _font(14)
+    big, small = _font(17), _font(13)
     goals = list(overlay.belief)
     lines = list(overlay.actions)[-4:]
-    height = 36 + 24 * len(goals) + 18 * len(lines) + (18 if overlay.status else 0)
-    # bottom-right corner: the emptiest part of the front34 view (table, no supplies)
-    left, top = image.size[0] - PANEL_WIDTH - 8, image.size[1] - height - 8
-    draw.rectangle([left, top, left + PANEL_WIDTH, top + height], fill=(20, 20, 20, 170))
+    labels = {g: f"b({g})" for g in goals}
+    label_w = max([0.0, *(draw.textlength(t, font=small) for t in labels.values())])
+    texts = [draw.textlength(overlay.title, font=big)]
+    texts += [draw.textlength(t, font=small) for t in [*lines, overlay.status]]
+    width = int(max([PANEL_WIDTH, label_w + BAR_WIDTH + 100, *(t + 16 for t in texts)]))
+    height = 30 + 22 * len(goals) + 17 * len(lines) + (17 if overlay.status else 0)
+    left, top, right, bottom = _panel_box(corner, image.size, height, width)
+    draw.rectangle([left, top, right, bottom], fill=(20, 20, 20, 170))
     draw.text((left + 8, top + 4), overlay.title, font=big, fill=(255, 255, 255, 255))
-    y = top + 32
-    x0 = left + 62
+    y = top + 28
+    x0 = left + 14 + int(label_w)
     for goal in goals:
         p = float(overlay.belief[goal])
         mark = " (true)" if goal == overlay.true_goal else ""
-        draw.text((left + 8, y), f"b({goal})", font=small, fill=(230, 230, 230, 255))
+        draw.text((left + 8, y), labels[goal], font=small, fill=(230, 230, 230, 255))
         draw.rectangle([x0, y + 2, x0 + BAR_WIDTH, y + 16], outline=(200, 200, 200, 255))
         colour = (90, 200, 90, 255) if goal == overlay.true_goal else (220, 140, 60, 255)
         draw.rectangle([x0, y + 2, x0 + int(BAR_WIDTH * p), y + 16], fill=colour)
         draw.text((x0 + BAR_WIDTH + 6, y), f"{p:.2f}{mark}", font=small, fill=(230, 230, 230, 255))
-        y += 24
+        y += 22
     for line in lines:
         draw.text((left + 8, y), line, font=small, fill=(210, 210, 255, 255))
-        y += 18
+        y += 17
     if overlay.status:
         draw.text((left + 8, y), overlay.status, font=small, fill=(255, 220, 120, 255))
     return np.asarray(Image.alpha_composite(image, panel).convert("RGB"))
@@ -141,7 +186,9 @@ class VideoWriter:
         width: int = WIDTH,
         height: int = HEIGHT,
         shadows: bool = False,
+        keep_clear: np.ndarray | None = None,
     ) -> None:
+        """`keep_clear`: world points (n, 3) the info panel must not hide, if it can help it."""
         import imageio.v2 as imageio
 
         if width % 16 or height % 16:
@@ -149,6 +196,9 @@ class VideoWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._camera = Camera(model, camera, width, height, shadows)
+        self._model, self._camera_name, self._size = model, camera, (width, height)
+        self._keep_clear = keep_clear
+        self.corner = "bottom-right"
         self._fps = fps
         self._next_time: float | None = None
         self._writer = imageio.get_writer(
@@ -168,13 +218,16 @@ class VideoWriter:
         """Render and write a frame if simulated time reached the next tick."""
         if self._next_time is not None and data.time + 1e-9 < self._next_time:
             return False
+        if self._next_time is None and self._keep_clear is not None and self._camera_name:
+            pixels = project(self._model, data, self._camera_name, self._keep_clear, *self._size)
+            self.corner = clear_corner(pixels, self._size)
         self._next_time = (self._next_time or data.time) + 1.0 / self._fps
         self.write(self._camera.render(data))
         return True
 
     def write(self, frame: np.ndarray, repeat: int = 1) -> None:
         """Write one rendered frame (with the current overlay) ``repeat`` times."""
-        framed = draw_overlay(frame, self.overlay)
+        framed = draw_overlay(frame, self.overlay, self.corner)
         self.last_frame = frame
         for _ in range(repeat):
             self._writer.append_data(framed)

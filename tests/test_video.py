@@ -99,3 +99,17 @@ def test_scene_cameras_render_the_table(tmp_path: Path) -> None:
             writer.maybe_capture(world.data)
     assert writer.frames == 6
     assert (tmp_path / "scene.mp4").stat().st_size > 1000
+
+
+def test_projection_and_panel_corner_keep_the_build_area_clear() -> None:
+    from sim.world import World
+
+    world = World.load()
+    model, data = world.model, world.data
+    cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "front34")
+    ahead = data.cam_xpos[cam] - 1.0 * np.asarray(data.cam_xmat[cam]).reshape(3, 3)[:, 2]
+    centre = video.project(model, data, "front34", ahead[None, :], 640, 480)[0]
+    assert centre == pytest.approx([320.0, 240.0], abs=1e-6)  # the optical axis
+    pixels = np.array([[600.0, 450.0], [620.0, 400.0]])  # something in the bottom right
+    assert video.clear_corner(pixels) == "bottom-left"
+    assert video.clear_corner(np.empty((0, 2))) == "bottom-right"
