@@ -85,17 +85,18 @@ def run_trials(
     start = time.perf_counter()
     for trial in range(trials):
         world.reset(seed * 100_003 + trial)
+        first = len(tally.position_errors)
         problem = run_trial(world, planner, hand, rng, tally)
         if problem is None:
             tally.successes += 1
         else:
             tally.failures.append(f"trial {trial}: {problem}")
         if progress is not None:
-            errs = tally.position_errors
+            mine = tally.position_errors[first:]
+            worst = f"{max(mine) * 1e3:.2f} mm" if mine else "-"
             progress(
-                f"trial {trial + 1}/{trials}: {'ok' if problem is None else problem}"
-                f" (successes {tally.successes}, median error "
-                f"{np.median(errs) * 1e3 if errs else float('nan'):.2f} mm)"
+                f"trial {trial + 1}/{trials}: {'ok' if problem is None else problem} "
+                f"(worst robot error {worst}; successes {tally.successes}/{trial + 1})"
             )
     wall = time.perf_counter() - start
     return Outcome(
