@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
 import pytest
 
-from planner.errors import BlockFell, GraspLost, UnreachableTarget
+from planner.errors import BlockFell, GraspLost, PlacementMissed, UnreachableTarget
 from planner.pick_place import PickPlace
 from ppbr.blocks import canonical
 from sim.perception import LatticeFrame, perceive
@@ -109,9 +110,9 @@ def test_too_heavy_a_block_slips_out_and_is_retried_once(world: World) -> None:
     attempts = []
     original = planner._attempt
 
-    def counting(*args, **kwargs):
+    def counting(*args: Any) -> None:
         attempts.append(1)
-        return original(*args, **kwargs)
+        original(*args)
 
     planner._attempt = counting  # type: ignore[method-assign]
     try:
@@ -138,3 +139,35 @@ def test_placement_at_a_yawed_target_takes_the_targets_yaw(
     quarter_turns = [abs(float(np.dot(quat, yaw_quat(target_yaw + k * math.pi / 2))))
                      for k in range(4)]
     assert max(quarter_turns + [dot]) > math.cos(math.radians(1.0) / 2)
+
+
+class _MissFirst(PickPlace):
+    """Delivers the first `misses` attempts 2 cm beside the target (a stand-in for a bad
+    placement), so that verification and the retry are exercised by real physics."""
+
+    def __init__(self, misses: int) -> None:
+        super().__init__()
+        self.misses = misses
+
+    def _deliver(self, *args: Any) -> None:
+        if self.misses > 0:
+            self.misses -= 1
+            args = (*args[:5], args[5] + np.array([0.02, 0.0, 0.0]), *args[6:])  # target_pos
+        super()._deliver(*args)
+
+
+def test_missed_placement_is_detected_and_retried_from_a_fresh_grasp(world: World) -> None:
+    world.reset(7)
+    target = np.array([0.5, -0.05, 0.025])
+    result = _MissFirst(misses=1).place_block(world, "cube_r4", target, 0.2)
+    assert result.attempts == 2
+    assert result.position_error < 0.002
+
+
+def test_placement_missed_twice_raises(world: World) -> None:
+    world.reset(8)
+    target = np.array([0.45, 0.05, 0.025])
+    with pytest.raises(PlacementMissed):
+        _MissFirst(misses=2).place_block(world, "cube_r5", target, -0.4)
+    pos, _ = world.block_pose("cube_r5")
+    assert np.linalg.norm(pos - target) > 0.015  # it really lies beside the target
