@@ -486,6 +486,9 @@ class Episode:
             reply = decision.action.label if decision.action else "abstain"
             self._event(f"robot belief {belief}; decides {reply}: {decision.reason}",
                         "WARN" if decision.action is None else "INFO")
+            self._overlay(belief, f"robot decides: {reply}", turn.actions)
+            if self._video is not None:
+                self._video.hold(1.0)
             after_human = turn.state
             block, cell, error_mm = None, None, None
             if decision.action is not None:
