@@ -144,7 +144,7 @@ def observed_world(path: str | Path | None = None) -> Any:
                     observer(self)
 
     world = ObservedWorld.load(path)
-    world.observers = []
+    world.observers = []  # type: ignore[attr-defined]
     return world
 
 
@@ -214,11 +214,10 @@ def _warnings(world: Any) -> dict[str, int]:
         return {}
     import mujoco
 
-    names = [n for n in mujoco.mjtWarning.__members__ if n != "mjNWARNING"]
     counts = {
         name.removeprefix("mjWARN_").lower(): int(world.data.warning[int(value)].number)
         for name, value in mujoco.mjtWarning.__members__.items()
-        if name in names
+        if name != "mjNWARNING"
     }
     return {k: v for k, v in counts.items() if v}
 
@@ -490,21 +489,23 @@ class Episode:
             if self._video is not None:
                 self._video.hold(1.0)
             after_human = turn.state
-            block, cell, error_mm = None, None, None
+            robot_block: str | None = None
+            robot_cell: Cell | None = None
+            robot_error: float | None = None
             if decision.action is not None:
-                block = _next_robot_block(world)
+                robot_block = _next_robot_block(world)
                 try:
-                    cell, error_mm = self._physical.place(
-                        "robot", block, decision.action, placer.place
+                    robot_cell, robot_error = self._physical.place(
+                        "robot", robot_block, decision.action, placer.place
                     )
                 except Exception as exc:
-                    self._fault_step(turn, "robot", decision.action.label, block, wall, world,
-                                     belief, decision, exc)
+                    self._fault_step(turn, "robot", decision.action.label, robot_block, wall,
+                                     world, belief, decision, exc)
                     raise
             label = decision.action.label if decision.action else None
             self._after_placement(
-                turn, "robot", label, after_human, block, cell, error_mm, wall, world,
-                belief=belief, decision=decision,
+                turn, "robot", label, after_human, robot_block, robot_cell, robot_error, wall,
+                world, belief=belief, decision=decision,
             )
         return placer.name
 

@@ -127,11 +127,12 @@ def scene_shapes(model: Any, max_group: int = 2) -> list[GeomShape]:
         if archetype is None:
             continue
         body = int(model.geom_bodyid[geom])
+        pos = model.geom_pos[geom]
         shapes.append(
             GeomShape(
                 entity=f"{BODIES}/{_name(model, 'body', body)}/{_name(model, 'geom', geom)}",
                 body=body,
-                pos=tuple(float(v) for v in model.geom_pos[geom]),
+                pos=(float(pos[0]), float(pos[1]), float(pos[2])),
                 quat_xyzw=_xyzw(model.geom_quat[geom]),
                 archetype=archetype,
             )
@@ -306,18 +307,18 @@ class Recorder:
     ) -> None:
         """The canonical symbolic state, as unit boxes and as text."""
         self._now()
-        cells = [tuple(int(v) for v in c) for c in cells]
-        centers = [[c[0] + 0.5, c[1] + 0.5, c[2] + 0.5] for c in cells]
+        listed = [[int(v) for v in c] for c in cells]
+        centers = [[c[0] + 0.5, c[1] + 0.5, c[2] + 0.5] for c in listed]
         kwargs: dict[str, Any] = {}
         if colors is not None:
             kwargs["colors"] = colors
         self._rec.log(
             f"{SYMBOLIC}/cells",
             self._rr.Boxes3D(
-                centers=centers, half_sizes=[[0.48] * 3] * len(cells), fill_mode="solid", **kwargs
+                centers=centers, half_sizes=[[0.48] * 3] * len(listed), fill_mode="solid", **kwargs
             ),
         )
-        self._rec.log(f"{SYMBOLIC}/state", self._rr.TextDocument(f"{label}\n{cells}"))
+        self._rec.log(f"{SYMBOLIC}/state", self._rr.TextDocument(f"{label}\n{listed}"))
 
     def log_image(self, rgb: np.ndarray, jpeg_quality: int = 80) -> None:
         """A camera image at the current step, JPEG-compressed."""
