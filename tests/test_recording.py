@@ -153,6 +153,9 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     result = episode.run_episode(s, rrd_path=path)
     assert result.status == "ok", result.error
     chunks = _chunks(path)
+    reader = rr.chunk.RrdReader(path)
+    assert [e.kind for e in reader.blueprints()] == ["blueprint"]  # the default layout
+    assert [e.recording_id for e in reader.recordings()] == ["corrigibility-ppbr-1"]
     steps = round(result.sim_seconds / 0.002)
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
         assert _rows(chunks, f"/world/bodies/{body}") == pytest.approx(steps, abs=2)
