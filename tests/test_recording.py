@@ -156,7 +156,9 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     reader = rr.chunk.RrdReader(path)
     assert [e.kind for e in reader.blueprints()] == ["blueprint"]  # the default layout
     assert [e.recording_id for e in reader.recordings()] == ["corrigibility-ppbr-1"]
-    steps = round(result.sim_seconds / 0.002)
+    from sim.world import World
+
+    steps = round(result.sim_seconds / World.load().timestep)
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
         assert _rows(chunks, f"/world/bodies/{body}") == pytest.approx(steps, abs=2)
     static = {entity for entity, is_static in chunks if is_static}
