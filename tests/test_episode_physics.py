@@ -185,3 +185,18 @@ def test_run_command_names_bad_values(capsys: pytest.CaptureFixture) -> None:
     assert "r2d2" in capsys.readouterr().err
     assert main(["run", "corrigibility", "--prior", "1.5"]) == 2
     assert "1.5" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_physical_sweep_through_the_cli(capsys: pytest.CaptureFixture) -> None:
+    from scenarios.cli import main
+
+    argv = ["sweep", "--physical", "--priors", "0.2", "--humans", "h2", "--robots", "ppbr",
+            "--true-goals", "T", "--episodes", "1", "--json"]
+    assert main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    (row,) = result["rows"]
+    assert (row["robot"], row["true_goal"], row["episodes"]) == ("ppbr", "T", 1)
+    assert row["completed"] + row["faults"] == 1
+    assert result["agreement"]["agree"] == result["agreement"]["compared"] == row["completed"]
+    assert main([*argv[:-1], "--state", "up"]) == 2  # physics starts from the empty table
