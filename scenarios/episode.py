@@ -469,6 +469,8 @@ class Episode:
             except Exception as exc:
                 self._fault_step(turn, "human", intent.label, block, wall, world, belief, None,
                                  exc)
+                if isinstance(exc, EpisodeError):  # the robot cannot read the structure
+                    self._abstain_step(turn, world, belief, f"{type(exc).__name__}: {exc}")
                 raise
             seen = action_for_successor(before, turn.state) if before else intent
             assert seen is not None  # _Physical.place checked it
@@ -541,6 +543,26 @@ class Episode:
             )
         )
         turn.actions.append(f"{actor}: {label} FAILED")
+
+    def _abstain_step(
+        self, turn: _Turn, world: Any, belief: dict[str, float], reason: str
+    ) -> None:
+        """The robot's turn when it cannot read the structure: it abstains, saying why."""
+        turn.steps.append(
+            StepRecord(
+                step=len(turn.steps),
+                actor="robot",
+                action=None,
+                state_before=_cells(turn.state),
+                state_after=_cells(turn.state),
+                decision="abstain",
+                belief=dict(belief),
+                reason=f"abstain: {reason}",
+                sim_time=float(world.time),
+            )
+        )
+        turn.actions.append("robot: abstains")
+        self._event(f"robot abstains: {reason}", "WARN")
 
     def _after_placement(
         self,

@@ -200,3 +200,29 @@ def test_physical_sweep_through_the_cli(capsys: pytest.CaptureFixture) -> None:
     assert row["completed"] + row["faults"] == 1
     assert result["agreement"]["agree"] == result["agreement"]["compared"] == row["completed"]
     assert main([*argv[:-1], "--state", "up"]) == 2  # physics starts from the empty table
+
+
+@pytest.mark.slow
+def test_off_lattice_human_block_makes_the_robot_abstain(monkeypatch: pytest.MonkeyPatch) -> None:
+    from sim.hand import Hand
+
+    real_place = Hand.place
+    calls = []
+
+    def place(self: Hand, block_id: str, target_pos: np.ndarray, target_yaw: float):
+        calls.append(block_id)
+        if len(calls) == 1:
+            return real_place(self, block_id, target_pos, target_yaw)
+        self.world.set_block_pose(block_id, np.asarray(target_pos) + [0.0, 0.015, 0.0])
+        self.world.settle(1.0)
+        return None
+
+    monkeypatch.setattr(Hand, "place", place)
+    s = scenario.load("corrigibility").with_overrides(robot="ppbr")
+    result = episode.run_episode(s)
+    assert result.status == "fault"
+    assert [(st.actor, st.decision) for st in result.steps] == [
+        ("human", "place"), ("robot", "place"), ("human", "fault"), ("robot", "abstain"),
+    ]
+    assert "off-lattice" in result.steps[-1].reason
+    assert result.faults == [{"step": 2, "block": "cube_h1", "fault": "off-lattice"}]
