@@ -30,10 +30,12 @@ from planner.grasp import (
 from planner.ik import ArmIk, IkStats, Obstacle
 from planner.motion import Mover
 from planner.poses import quat_tilt, quat_yaw, tool_squeeze_angle, yaw_error
-from planner.trajectory import ToolPose, line
+from planner.trajectory import JointPath, ToolPose, line
 from sim.world import BLOCK_EDGE, World
 
 TILT_LIMIT: float = math.radians(10.0)  # SPEC 3: beyond this a block counts as toppled
+HOME_CLEARANCE: float = 0.2  # tool height before swinging home in joint space (metres)
+HOME_JOINT_SPEED: float = 0.8  # average rad/s of the fastest joint on the way home
 
 
 @dataclass(frozen=True)
@@ -269,11 +271,17 @@ class PickPlace:
         self._move(mover, self._commanded_tool(mover), tool.at_height(up), lift_speed)
 
     def _home(self, world: World, mover: Mover) -> None:
-        home_pos, home_rot = self.ik.forward(HOME_Q)
+        """Up to clear every block, then straight to HOME_Q in joint space.
+
+        Not a tool line: at the far edge of the table, rising to the ready pose's height
+        (0.5 m) runs into the arm's reach and stalls the IK; in joint space there is no IK.
+        """
         tool = self._commanded_tool(mover)
-        travel = max(tool.pos[2], home_pos[2])
-        tool = self._move(mover, tool, tool.at_height(travel))
-        self._move(mover, tool, ToolPose(home_pos, tool_squeeze_angle(home_rot)))
+        clear = max(tool.pos[2], self._travel_height(world, None, tool.pos), HOME_CLEARANCE)
+        self._move(mover, tool, tool.at_height(clear))
+        start = mover.q_target
+        duration = max(0.5, float(np.max(np.abs(HOME_Q - start))) / HOME_JOINT_SPEED)
+        mover.follow(JointPath(np.array([start, HOME_Q]), duration))
         mover.converge()
 
     def _verify(self, world: World, block_id: str, target_pos: np.ndarray, target_yaw: float
