@@ -16,7 +16,8 @@
   <!--
     Settings the friction grasp needs (the scene repeats the first four):
     - timestep 2 ms with elliptic cones and impratio 10: a 0.1 kg cube held by two box pads
-      stays in the grasp; with impratio 50 (and no noslip) the pads lost the cube in the first lift.
+      stays in the grasp; with impratio 50 (and no noslip) the pads lost the cube in the
+      first lift.
     - noslip_iterations 3: without it the held cube slipped 5.2 mm down the pads (and 3.6 mm
       across them) over a lift, a 0.5 m transport and three 10 cm up-and-down moves; with it,
       1.7 mm and 0.4 mm. The planner's pre-release correction removes the rest. It cost no
