@@ -97,13 +97,15 @@ class EpisodeResult:
     faults: list[dict[str, Any]] = field(default_factory=list)
     error: dict[str, str] | None = None
     files: dict[str, str] = field(default_factory=dict)
+    model: dict[str, Any] = field(default_factory=dict)
+    """beta_h, beta_r, convention, gamma of both players (JSON writes inf as "inf")."""
     mujoco_warnings: dict[str, int] = field(default_factory=dict)
     """MuJoCo's warning counters (bad qacc, full contact buffer, ...) that fired, if any."""
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (keys: steps, built_goal, success, ... as the issue lists)."""
         out = asdict(self)
-        out["prior"] = {k: _finite(v) for k, v in self.prior.items()}
+        out["model"] = {k: _finite(v) if isinstance(v, float) else v for k, v in self.model.items()}
         return out
 
 
@@ -347,6 +349,8 @@ class Episode:
                 for k, v in (("rrd", self.rrd_path), ("video", self.video_path))
                 if v is not None
             },
+            model={"beta_h": s.beta_h, "beta_r": s.beta_r, "convention": s.convention,
+                   "gamma": s.gamma},
             mujoco_warnings=_warnings(world),
         )
         return result

@@ -124,7 +124,7 @@ def test_planner_failure_leaves_readable_records(
     last = result.steps[-1]
     assert (last.actor, last.action, last.decision) == ("robot", "up", "fault")
     assert "GraspLost" in last.reason
-    json.dumps(result.to_json())  # JSON-able
+    json.dumps(result.to_json(), allow_nan=False)  # strict JSON (inf written as "inf")
     rows = _chunks(tmp_path / "ppbr.rrd")
     assert rows["/log"] >= 3 and rows["/belief/r3/T"] == 1
     assert rows["/world/bodies/cube_h0"] > 100  # the human's placement was recorded
