@@ -43,7 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--prior", type=float, default=None, help="prior of the first goal")
     parser.add_argument("--seed", type=int, default=None, help="seed (default: the file's)")
     parser.add_argument(
-        "--out", type=Path, default=None, help="output directory (default: out/<scenario>)"
+        "--out", type=Path, default=None, metavar="DIR",
+        help="output directory (default: out/<scenario>)",
     )
     parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
