@@ -195,10 +195,13 @@ class Recorder:
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
         self._rec.save(str(self.path), default_blueprint=default_blueprint(self._goals))
         self._bodies = moving_bodies(model)
-        self._steps: list[int] = []
-        self._times: list[float] = []
-        self._pos: list[np.ndarray] = []
-        self._quat: list[np.ndarray] = []
+        n = len(self._bodies)
+        self._index = np.asarray(self._bodies, dtype=np.intp)
+        self._steps = np.empty(flush_every, dtype=np.int64)
+        self._times = np.empty(flush_every, dtype=np.float64)
+        self._pos = np.empty((flush_every, n, 3), dtype=np.float64)
+        self._quat = np.empty((flush_every, n, 4), dtype=np.float64)
+        self._buffered = 0
         self._step = 0
         self._time = 0.0
         self._closed = False
@@ -248,27 +251,28 @@ class Recorder:
 
     def record_step(self, data: Any) -> None:
         """Buffer the moving bodies' world poses at the current physics step."""
-        self._steps.append(self._step)
-        self._times.append(float(data.time))
-        self._pos.append(np.array(data.xpos[self._bodies], dtype=np.float32))
-        self._quat.append(np.array(data.xquat[self._bodies], dtype=np.float32))
+        row = self._buffered
+        self._steps[row] = self._step
+        self._times[row] = data.time
+        np.take(data.xpos, self._index, axis=0, out=self._pos[row])
+        np.take(data.xquat, self._index, axis=0, out=self._quat[row])
+        self._buffered += 1
         self._step += 1
         self._time = float(data.time)
-        if len(self._steps) >= self._flush_every:
+        if self._buffered >= self._flush_every:
             self.flush()
 
     def flush(self) -> None:
         """Send the buffered poses, one ``send_columns`` call per moving body."""
-        if not self._steps:
+        rows = self._buffered
+        if rows == 0:
             return
         rr = self._rr
-        steps = np.asarray(self._steps, dtype=np.int64)
-        times = np.asarray(self._times, dtype=np.float64)
-        pos = np.stack(self._pos)  # (T, B, 3)
-        quat = np.stack(self._quat)[:, :, [1, 2, 3, 0]]  # wxyz -> xyzw
+        pos = self._pos[:rows].astype(np.float32)  # (T, B, 3)
+        quat = self._quat[:rows][:, :, [1, 2, 3, 0]].astype(np.float32)  # wxyz -> xyzw
         indexes = [
-            rr.TimeColumn("step", sequence=steps),
-            rr.TimeColumn("sim_time", duration=times),
+            rr.TimeColumn("step", sequence=self._steps[:rows].copy()),
+            rr.TimeColumn("sim_time", duration=self._times[:rows].copy()),
         ]
         for column, entity in enumerate(self.body_entities):
             self._rec.send_columns(
@@ -278,7 +282,7 @@ class Recorder:
                     translation=pos[:, column], quaternion=quat[:, column]
                 ),
             )
-        self._steps, self._times, self._pos, self._quat = [], [], [], []
+        self._buffered = 0
 
     # -- episode events --------------------------------------------------------------------
     def _now(self) -> None:
