@@ -35,6 +35,7 @@ class EpisodeJob:
     robot: str
     seed: tuple[int, int, int]
     model: tuple[tuple[str, Any], ...]
+    robot_options: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,7 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
     from scenarios.symbolic import run_episode as run_symbolic
 
     model = dict(job.model)
+    robot_options = dict(job.robot_options)
     prior = prior_for(job.goals, job.prior)
     scenario = Scenario(
         name=f"sweep-c{job.cell}-k{job.k}",
@@ -80,10 +82,12 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
         robot=job.robot,
         anchor=None,
         seed=world_seed(job.seed),
+        robot_options=robot_options,
     )
     result = run_episode(scenario, policy_seed=job.seed)
     twin = run_symbolic(
-        job.goals, job.true_goal, prior, job.human, job.robot, seed=job.seed, **model
+        job.goals, job.true_goal, prior, job.human, job.robot, seed=job.seed,
+        robot_options=robot_options, **model,
     )
     error = None
     if result.error is not None:
@@ -105,14 +109,16 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
 def _jobs(spec: Any) -> tuple[list[Any], list[EpisodeJob]]:
     from scenarios.symbolic import cells
 
+    robot_options = dict(getattr(spec, "robot_options", {}))
     cell_list = cells(
         spec.goal_sets, spec.priors, spec.humans, spec.robots, spec.episodes, spec.seed,
-        spec.true_goals, spec.start, spec.model,
+        spec.true_goals, spec.start, spec.model, robot_options,
     )
     model = tuple(sorted(spec.model.items()))
+    options = tuple(sorted(robot_options.items()))
     jobs = [
         EpisodeJob(c.index, k, c.goals, c.true_goal, c.prior, c.human, c.robot,
-                   (c.seed, c.index, k), model)
+                   (c.seed, c.index, k), model, options)
         for c in cell_list
         for k in range(c.episodes)
     ]

@@ -71,6 +71,7 @@ def test_off_model_human_action_makes_the_robot_abstain() -> None:
     s = replace(
         scenario.load("corrigibility").with_overrides(robot="ioc", human="scripted", seed=2),
         human_options={"script": ["place", "side@corner", "side@inline-h1"]},
+        robot_options={},  # a drawn first block: seed 2 puts it beside the anchor
     )
     result = episode.run_episode(s)
     assert result.status == "ok", result.error

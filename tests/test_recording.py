@@ -155,7 +155,7 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     chunks = _chunks(path)
     reader = rr.chunk.RrdReader(path)
     assert [e.kind for e in reader.blueprints()] == ["blueprint"]  # the default layout
-    assert [e.recording_id for e in reader.recordings()] == ["corrigibility-ppbr-1"]
+    assert [e.recording_id for e in reader.recordings()] == ["corrigibility-ppbr-0"]
     from sim.world import World
 
     steps = round(result.sim_seconds / World.load().timestep)

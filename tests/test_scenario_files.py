@@ -167,7 +167,8 @@ def test_shipped_scenarios_do_what_their_comments_say(name: str, built: dict[str
     for robot, goal in built.items():
         result = run_episode(
             s.goals, s.true_goal, s.prior_dict(), s.human, robot, seed=s.seed,
-            beta_h=s.beta_h, beta_r=s.beta_r, convention=s.convention, gamma=s.gamma,
+            robot_options=dict(s.robot_options), beta_h=s.beta_h, beta_r=s.beta_r,
+            convention=s.convention, gamma=s.gamma,
         )
         assert [st.action for st in result.steps][:3] == ["place", "up", "side"]
         assert result.built_goal == goal, robot
