@@ -90,8 +90,8 @@
                          it, as on the Panda. -->
                     <body name="gripper_base" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834"
                           childclass="hand" gravcomp="1">
-                      <!-- Narrower (3 cm) than a cube across the jaws, so the palm clears a column standing
-                           next to the cube being placed. -->
+                      <!-- Narrower (3 cm) than a cube across the jaws, so the palm clears
+                           a column standing next to the cube being placed. -->
                       <geom name="gripper_palm" size="0.015 0.09 0.03" pos="0 0 0.03"/>
                       <!-- Tool centre point: midway between the pads, z out of the gripper,
                            y along the squeeze direction. It sits 0.135 below the flange (long
