@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from hypothesis import assume, given, settings
@@ -24,7 +25,10 @@ from ppbr.logspace import argmax_mask
 BETAS = st.sampled_from([0.0, 0.05, 0.7, 3.0, 40.0, 1e6, math.inf])
 CONVENTIONS = st.sampled_from(["paper", "consistent"])
 VALUE = st.integers(-3, 3).map(float)  # integers: ties are exact and gaps are at least 1
-SETTINGS = settings(max_examples=60, deadline=None)
+# PPBR_HYPOTHESIS_EXAMPLES raises the example count for a deeper local search.
+SETTINGS = settings(
+    max_examples=int(os.environ.get("PPBR_HYPOTHESIS_EXAMPLES", "60")), deadline=None
+)
 
 
 @st.composite
@@ -54,6 +58,9 @@ def assert_distribution_rows(array: np.ndarray, support: np.ndarray) -> None:
     assert np.all(np.isfinite(array)) and np.all(array >= 0)
     assert np.allclose(array.sum(axis=1), 1.0, rtol=0, atol=1e-12)
     assert np.all(array[:, ~support] == 0.0) if support.ndim == 1 else np.all(array[~support] == 0)
+
+
+EPS = float(np.finfo(float).eps)
 
 
 @SETTINGS
@@ -161,22 +168,40 @@ def min_gap(values: np.ndarray) -> float:
     return float(gaps.min())
 
 
+def min_separation(values: np.ndarray, prior: np.ndarray) -> float:
+    """Smallest exponent that separates the finite-β^H R3 posterior from its limit.
+
+    Two gaps set the rate e^{-β^H δ}: within a goal, best value minus a non-optimal value (the
+    H2 policy's mass off the argmax set); across goals for one action, the difference of their
+    regrets max Q − Q(a) (the likelihood ratio, which also decides off-model limits).
+    """
+    support = values[prior > 0]
+    gaps = [min_gap(support)]
+    regrets = support.max(axis=1, keepdims=True) - support
+    for column in regrets.T:
+        steps = np.diff(np.sort(column))
+        steps = steps[steps > 1e-9 * max(1.0, float(np.abs(column).max()))]
+        if steps.size:
+            gaps.append(float(steps.min()))
+    return min(gaps)
+
+
 @SETTINGS
 @given(games(), st.sampled_from([0.3, 1.0, 4.0]), CONVENTIONS)
 def test_r3_finite_beta_h_converges_to_the_inf_path(
     game: AssistanceGame, beta_r: float, convention: str
 ) -> None:
-    # With a Q^H2 gap g, the finite likelihood differs from its limit by about e^{-β^H g}.
-    assume(min_gap(h2_values(game, math.inf, beta_r)) > 1e-4)
+    # The error decays like e^{-β^H δ} down to a float floor: Q^H2 is an expectation whose
+    # rounding (~ε·|Q|, a few operations deep) is multiplied by β^H inside the softmax.
+    delta = min_separation(h2_values(game, math.inf, beta_r, convention), game.prior)
+    assume(delta > 1e-2)
     limit = r3_posterior(game, math.inf, beta_r, convention)
-    errors = [
-        np.abs(r3_posterior(game, beta_h, beta_r, convention) - limit).max()
-        for beta_h in (1e3, 1e4, 1e5, 1e6)
-    ]
-    assert errors[-1] < 1e-9
-    # Monotone down to the float floor: log-likelihoods of size β^H·|Q| carry a rounding
-    # error of about β^H·ε, i.e. ~2e-10 at β^H = 1e6.
-    assert errors[-1] <= errors[0] + 1e6 * np.finfo(float).eps
+    finite = np.abs(game.q_team[np.isfinite(game.q_team)])
+    scale = max(1.0, float(finite.max()) if finite.size else 1.0)
+    for beta_h in (1e3, 1e4, 1e5, 1e6):
+        error = np.abs(r3_posterior(game, beta_h, beta_r, convention) - limit).max()
+        bound = 4 * len(game.goals) * math.exp(-beta_h * delta) + 64 * beta_h * EPS * scale
+        assert error <= bound, (beta_h, error, bound)
 
 
 @SETTINGS

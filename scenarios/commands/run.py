@@ -67,9 +67,11 @@ def _robots(args: argparse.Namespace, default: tuple[str, ...]) -> tuple[str, ..
 class ProgressBar:
     """One line on stderr per robot, redrawn in place on a terminal."""
 
-    def __init__(self, label: str, stream: TextIO = sys.stderr, width: int = 24) -> None:
-        self.label, self.stream, self.width = label, stream, width
-        self.tty = stream.isatty()
+    def __init__(self, label: str, stream: TextIO | None = None, width: int = 24) -> None:
+        # Look sys.stderr up at call time: it is replaced under test capture and redirection.
+        self.stream = stream if stream is not None else sys.stderr
+        self.label, self.width = label, width
+        self.tty = self.stream.isatty()
         self.start = time.perf_counter()
         self._last = ""
 
