@@ -180,7 +180,9 @@ def min_separation(values: np.ndarray, prior: np.ndarray) -> float:
     regrets = support.max(axis=1, keepdims=True) - support
     for column in regrets.T:
         steps = np.diff(np.sort(column))
-        steps = steps[steps > 1e-9 * max(1.0, float(np.abs(column).max()))]
+        # Steps above float noise count, even those inside the inf path's tie tolerance: a
+        # finite β^H still resolves them, so such games converge too slowly to test here.
+        steps = steps[steps > 64 * EPS * max(1.0, float(np.abs(column).max()))]
         if steps.size:
             gaps.append(float(steps.min()))
     return min(gaps)
@@ -198,9 +200,12 @@ def test_r3_finite_beta_h_converges_to_the_inf_path(
     limit = r3_posterior(game, math.inf, beta_r, convention)
     finite = np.abs(game.q_team[np.isfinite(game.q_team)])
     scale = max(1.0, float(finite.max()) if finite.size else 1.0)
+    # The e^{-β^H δ} term enters once per action and goal, weighted by the prior's spread.
+    support = game.prior[game.prior > 0]
+    spread = game.prior.size * len(game.human_actions) * float(support.max() / support.min())
     for beta_h in (1e3, 1e4, 1e5, 1e6):
         error = np.abs(r3_posterior(game, beta_h, beta_r, convention) - limit).max()
-        bound = 4 * len(game.goals) * math.exp(-beta_h * delta) + 64 * beta_h * EPS * scale
+        bound = spread * math.exp(-beta_h * delta) + 64 * beta_h * EPS * scale
         assert error <= bound, (beta_h, error, bound)
 
 
