@@ -128,15 +128,6 @@ def test_sweep_symbolic_json_csv_and_png(capsys, tmp_path):
     assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_sweep_physical_reports_when_unavailable(capsys, monkeypatch):
-    import importlib.util
-
-    if importlib.util.find_spec("scenarios.physical_sweep") is not None:
-        pytest.skip("the physical sweep exists; its own tests cover it")
-    assert main(["sweep", "--physical"]) == 2
-    assert "physical sweep is not available" in capsys.readouterr().err
-
-
 BELOW_A_THIRD = (0.05, 0.15, 0.25, 0.3, 0.33)
 ABOVE_A_THIRD = (0.34, 0.5, 0.8, 0.95)
 

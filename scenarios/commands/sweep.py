@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -25,6 +24,11 @@ from scenarios.policies import HUMANS, ROBOTS, PolicyError
 DEFAULT_PRIORS = (
     "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
 )
+# A physical episode costs seconds, a symbolic one microseconds: smaller default grids there.
+DEFAULTS = {
+    "symbolic": {"priors": DEFAULT_PRIORS, "humans": "h2,h0", "episodes": 20, "workers": 1},
+    "physical": {"priors": "0.2,0.5,0.8", "humans": "h2", "episodes": 1, "workers": 2},
+}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,11 +51,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--true-goals", default=None, help="true goals to run (default: every goal of a set)"
     )
     parser.add_argument(
-        "--priors", default=DEFAULT_PRIORS, help="priors of the first goal of a set, by ','"
+        "--priors",
+        default=None,
+        help="priors of the first goal of a set, by ',' (symbolic: 0.05 to 0.95 by 0.05; "
+        "physical: 0.2,0.5,0.8)",
     )
-    parser.add_argument("--humans", default="h2,h0", help=f"human models from {HUMANS}")
+    parser.add_argument(
+        "--humans",
+        default=None,
+        help=f"human models from {HUMANS} (symbolic: h2,h0; physical: h2)",
+    )
     parser.add_argument("--robots", default="ioc,ppbr", help=f"robot models from {ROBOTS}")
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per cell (20)")
+    parser.add_argument(
+        "--episodes", type=int, default=None, help="episodes per cell (symbolic 20, physical 1)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="base seed (0)")
     parser.add_argument(
         "--state", default="empty", help="start state: empty, one, up, side or cells (empty)"
@@ -72,7 +85,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--gamma", default="1", help="discount γ per round (1)")
     parser.add_argument("--out", default=None, help="write sweep.csv and sweep.png here")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="worker processes (symbolic 1, physical 2)"
+    )
     parser.set_defaults(func=_run)
 
 
@@ -95,6 +110,10 @@ class SweepSpec:
 
 def parse_spec(args: argparse.Namespace) -> SweepSpec:
     """Validate the namespace (CliError naming the first bad value)."""
+    mode = "physical" if getattr(args, "physical", False) else "symbolic"
+    for name, value in DEFAULTS[mode].items():
+        if getattr(args, name, None) is None:
+            setattr(args, name, value)
     try:
         sets = tuple(goal_set(split_names(t, "--goals"))[0] for t in args.goals.split(";"))
         start = parse_state(args.state)
@@ -192,13 +211,9 @@ def cross_play(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
 
 def _run(args: argparse.Namespace) -> int:
     if args.physical:
-        try:
-            module = importlib.import_module("scenarios.physical_sweep")
-        except ModuleNotFoundError as exc:
-            if exc.name == "scenarios.physical_sweep":
-                raise _cli_error("the physical sweep is not available (not built yet)") from exc
-            raise
-        result = module.run(args)
+        from scenarios import physical_sweep  # imports mujoco: only when asked for
+
+        result = physical_sweep.run(args)
         if args.json:
             print(json.dumps(result, indent=2))
         return 0
