@@ -7,6 +7,7 @@ QP stays 7-dimensional and collision avoidance sees what the real arm might hit.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -85,6 +86,8 @@ class ArmIk:
         stats: IkStats | None = None,
         position_tolerance: float = 1e-4,
         rotation_tolerance: float = 1e-3,
+        accept_position: float = 1e-3,
+        accept_rotation: float = math.radians(0.5),
         max_iterations: int = 200,
         clearance: float = 0.004,
     ) -> None:
@@ -92,6 +95,12 @@ class ArmIk:
         self.stats = stats if stats is not None else IkStats()
         self.position_tolerance = position_tolerance
         self.rotation_tolerance = rotation_tolerance
+        # Near the joint-limit margins the QP can settle a few tenths of a millimetre short of
+        # the target (measured: 0.3 mm beside the base). That pose is still good to well inside
+        # the 2 mm placement budget, and the release is corrected from the block's measured
+        # pose; only a solve that stalls beyond these is unreachable.
+        self.accept_position = accept_position
+        self.accept_rotation = accept_rotation
         self.max_iterations = max_iterations
         self.configuration = mink.Configuration(self.model, HOME_Q.copy())
         self.frame = mink.FrameTask(TCP, "site", position_cost=1.0, orientation_cost=1.0,
@@ -145,8 +154,9 @@ class ArmIk:
     ) -> IkSolution:
         """Joint angles that put the tool at (position, rotation), starting from q_start.
 
-        Raises UnreachableTarget when the QP stalls above tolerance (joint limits, obstacles
-        or the workspace boundary are in the way).
+        Iterates until within (position_tolerance, rotation_tolerance); raises
+        UnreachableTarget when the QP stalls outside (accept_position, accept_rotation)
+        (joint limits, obstacles or the workspace boundary are in the way).
         """
         start = time.perf_counter()
         target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
@@ -168,7 +178,7 @@ class ArmIk:
                 break
         elapsed = (time.perf_counter() - start) * 1e3
         self.stats.solve_ms.append(elapsed)
-        if pos_err >= self.position_tolerance or rot_err >= self.rotation_tolerance:
+        if pos_err >= self.accept_position or rot_err >= self.accept_rotation:
             raise UnreachableTarget(
                 f"IK stalled {pos_err * 1e3:.1f} mm / {np.degrees(rot_err):.2f} deg from "
                 f"tool target {np.round(position, 4).tolist()} after {iterations} iterations"

@@ -61,6 +61,15 @@ def test_out_of_reach_raises_unreachable(ik: ArmIk) -> None:
         ik.solve(np.array([1.3, 0.0, 0.05]), tool_down(0.0), HOME_Q)
 
 
+def test_short_stall_beside_the_base_is_accepted_not_unreachable(ik: ArmIk) -> None:
+    # Measured in `ppbr-sim place`: beside the base the QP settles ~0.3 mm short of the target
+    # (joint-limit margin), which is a usable pose, not an unreachable one.
+    ik.set_obstacles([])
+    target = np.array([0.2557, 0.1201, 0.0328])
+    solution = ik.solve(target, tool_down(math.radians(-150)), HOME_Q)
+    assert solution.position_error < ik.accept_position
+
+
 def test_obstacle_between_the_jaws_blocks_the_descent(ik: ArmIk) -> None:
     # A cube already standing where the tool is sent: the jaws cannot come down around it.
     target = np.array([0.5, 0.0, 0.025])
