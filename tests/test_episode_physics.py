@@ -177,6 +177,22 @@ def test_run_command_writes_rrd_and_json(tmp_path: Path, capsys: pytest.CaptureF
     assert "4/4 blocks" in out.err  # the progress bar
 
 
+@pytest.mark.slow
+def test_run_plays_both_robots_in_parallel_workers(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    from scenarios.cli import main
+
+    argv = ["run", "corrigibility", "--no-record", "--workers", "2", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    built = {r: json.loads((tmp_path / f"{r}.json").read_text())["built_goal"] for r in ("ioc",
+             "ppbr")}
+    assert built == {"ioc": "L", "ppbr": "T"}
+    assert not list(tmp_path.glob("*.rrd"))
+    out = capsys.readouterr().out
+    assert "L (failure)" in out and "T (success)" in out
+
+
 def test_run_command_names_bad_values(capsys: pytest.CaptureFixture) -> None:
     from scenarios.cli import main
 
@@ -186,6 +202,8 @@ def test_run_command_names_bad_values(capsys: pytest.CaptureFixture) -> None:
     assert "r2d2" in capsys.readouterr().err
     assert main(["run", "corrigibility", "--prior", "1.5"]) == 2
     assert "1.5" in capsys.readouterr().err
+    assert main(["run", "corrigibility", "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -14,8 +14,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import multiprocessing  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any, TextIO  # noqa: E402
 
@@ -49,6 +52,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="robots played at once, each in its own process (default: one per robot, at most "
+        "the CPU count); 1 plays them one after the other",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -65,13 +76,16 @@ def _robots(args: argparse.Namespace, default: tuple[str, ...]) -> tuple[str, ..
 
 
 class ProgressBar:
-    """One line on stderr per robot, redrawn in place on a terminal."""
+    """One line on stderr per robot, redrawn in place on a terminal (one line per update when
+    several robots play at once, so their lines do not overwrite each other)."""
 
-    def __init__(self, label: str, stream: TextIO | None = None, width: int = 24) -> None:
+    def __init__(
+        self, label: str, stream: TextIO | None = None, width: int = 24, redraw: bool = True
+    ) -> None:
         # Look sys.stderr up at call time: it is replaced under test capture and redirection.
         self.stream = stream if stream is not None else sys.stderr
         self.label, self.width = label, width
-        self.tty = self.stream.isatty()
+        self.tty = redraw and self.stream.isatty()
         self.start = time.perf_counter()
         self._last = ""
 
@@ -103,6 +117,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.seed is not None and args.seed < 0:
         raise CliError(f"--seed must be >= 0, got {args.seed}")
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers must be at least 1, got {args.workers}")
     try:
         base = load(args.scenario)
         base = base.with_overrides(prior=args.prior, seed=args.seed)
@@ -115,32 +131,57 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise CliError(f"cannot create --out directory {str(out)!r}: {exc}") from exc
 
-    from scenarios.episode import run_episode
-
-    results: list[dict[str, Any]] = []
-    for robot in robots:
-        scenario = base.with_overrides(robot=robot)
-        bar = ProgressBar(robot)
-        result = run_episode(
-            scenario,
-            rrd_path=None if args.no_record else out / f"{robot}.rrd",
-            video_path=out / f"{robot}.mp4" if args.video else None,
-            progress=bar,
-        )
-        record = result.to_json()
-        record["files"]["json"] = str(out / f"{robot}.json")
-        (out / f"{robot}.json").write_text(json.dumps(record, indent=2) + "\n")
-        bar.finish(
-            f"{result.status}: built {result.built_goal or 'no goal'}, "
-            f"{'success' if result.success else 'failure'} "
-            f"({result.sim_seconds:.1f} s simulated, {result.wall_seconds:.1f} s wall)"
-        )
-        results.append(record)
+    workers = args.workers or min(len(robots), os.cpu_count() or 1)
+    jobs = [
+        PlayJob(base.with_overrides(robot=robot), out, args.video, not args.no_record, workers == 1)
+        for robot in robots
+    ]
+    if workers == 1:
+        results = [play(job) for job in jobs]
+    else:
+        # Spawned, not forked: each worker opens its own EGL context for the video.
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            results = list(pool.map(play, jobs))
     if args.json:
         print(json.dumps({"scenario": base.name, "runs": results}, indent=2))
     else:
         print(side_by_side(base.name, results))
     return 0 if all(r["status"] in ("ok", "abstained") for r in results) else 1
+
+
+@dataclass(frozen=True)
+class PlayJob:
+    """One robot's episode of a `run`, as handed to a worker process."""
+
+    scenario: Any  # scenarios.scenario.Scenario, with its robot set
+    out: Path
+    video: bool
+    record: bool
+    redraw: bool  # progress redrawn in place (only when robots play one after the other)
+
+
+def play(job: PlayJob) -> dict[str, Any]:
+    """Play one episode, write DIR/<robot>.json, and return its record."""
+    from scenarios.episode import run_episode
+
+    robot = job.scenario.robot
+    bar = ProgressBar(robot, redraw=job.redraw)
+    result = run_episode(
+        job.scenario,
+        rrd_path=job.out / f"{robot}.rrd" if job.record else None,
+        video_path=job.out / f"{robot}.mp4" if job.video else None,
+        progress=bar,
+    )
+    record = result.to_json()
+    record["files"]["json"] = str(job.out / f"{robot}.json")
+    (job.out / f"{robot}.json").write_text(json.dumps(record, indent=2) + "\n")
+    bar.finish(
+        f"{result.status}: built {result.built_goal or 'no goal'}, "
+        f"{'success' if result.success else 'failure'} "
+        f"({result.sim_seconds:.1f} s simulated, {result.wall_seconds:.1f} s wall)"
+    )
+    return record
 
 
 def _belief_text(belief: dict[str, float] | None) -> str:
