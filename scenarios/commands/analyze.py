@@ -20,7 +20,12 @@ from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS
 from ppbr.report import analysis_report
-from scenarios.commands.posterior import make_game, parse_beta, parse_prior
+from scenarios.commands.posterior import (
+    make_game,
+    parse_beta,
+    parse_prior,
+    parse_unit_interval,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -65,13 +70,7 @@ def _cli_error(message: str) -> Exception:
 
 def parse_gamma(text: str) -> float:
     """γ in [0, 1] from the command line."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise _cli_error(f"--gamma must be a number in [0, 1], got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise _cli_error(f"--gamma must be a number in [0, 1], got {text!r}")
-    return value
+    return parse_unit_interval(text, "--gamma")
 
 
 def split_names(text: str, flag: str) -> list[str]:

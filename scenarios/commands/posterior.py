@@ -52,17 +52,22 @@ def parse_beta(text: str, flag: str) -> float:
     return value
 
 
-def parse_prior(text: str) -> float:
-    """A prior probability in [0, 1] from the command line."""
+def parse_unit_interval(text: str, option: str, noun: str = "a number") -> float:
+    """A number in [0, 1] from the command line (NaN fails the range check)."""
     from scenarios.cli import CliError
 
     try:
         value = float(text)
     except ValueError:
-        raise CliError(f"--prior must be a probability in [0, 1], got {text!r}") from None
+        value = math.nan
     if not 0.0 <= value <= 1.0:
-        raise CliError(f"--prior must be a probability in [0, 1], got {text!r}")
+        raise CliError(f"{option} must be {noun} in [0, 1], got {text!r}")
     return value
+
+
+def parse_prior(text: str) -> float:
+    """A prior probability in [0, 1] from the command line."""
+    return parse_unit_interval(text, "--prior", "a probability")
 
 
 def make_game(name: str, prior: float) -> AssistanceGame:
