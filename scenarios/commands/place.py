@@ -4,6 +4,10 @@ A trial puts an anchor at a random pose in the workspace; the robot then places 
 (on a random column) and a `side` block (against a random face), and the human's hand places
 one more, in random order. After every placement the perception shim must report no fault and
 the canonical state of the cells placed so far.
+
+Trial k draws from its own generator, seeded with (seed, k), and resets the world from
+(seed, k): `--trials 1 --start k --seed S` replays it alone. The indices of the failed trials
+are printed at the end (and are "failed_trials" in --json).
 """
 
 from __future__ import annotations
@@ -34,7 +38,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         "position and yaw errors after settling, the physics real-time factor and IK times.",
     )
     parser.add_argument("--trials", type=int, default=20, help="number of trials (default 20)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="random seed (default 0); trial k draws from its own generator seeded with "
+        "(seed, k), so any trial can be replayed alone",
+    )
+    parser.add_argument(
+        "--start",
+        type=int,
+        default=0,
+        metavar="N",
+        help="index of the first trial (default 0); --trials 1 --start N --seed S replays "
+        "trial N of seed S",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_run)
 
@@ -56,7 +74,9 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.trials < 1:
         raise CliError(f"--trials must be at least 1, got {args.trials}")
-    outcome = run_trials(args.trials, args.seed, progress=_stderr)
+    if args.start < 0:
+        raise CliError(f"--start must be at least 0, got {args.start}")
+    outcome = run_trials(args.trials, args.seed, progress=_stderr, start=args.start)
     if args.json:
         print(json.dumps(outcome.to_json(), indent=2))
     else:
@@ -68,10 +88,20 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
+def trial_rng(seed: int, trial: int) -> np.random.Generator:
+    """The generator of one trial: a function of (seed, trial) alone, so trial k can be
+    replayed without running the trials before it."""
+    return np.random.default_rng([seed, trial])
+
+
 def run_trials(
-    trials: int, seed: int, progress: Callable[[str], None] | None = None
+    trials: int,
+    seed: int,
+    progress: Callable[[str], None] | None = None,
+    start: int = 0,
 ) -> Outcome:
-    """Run the trials on a fresh world."""
+    """Run trials start .. start + trials - 1 on a fresh world; each draws from its own
+    generator (trial_rng) and resets the world from (seed, trial)."""
     from planner.pick_place import PickPlace
     from sim.hand import Hand
     from sim.world import World
@@ -81,24 +111,27 @@ def run_trials(
     _time_physics(world, tally)
     planner = PickPlace()
     hand = Hand(world)
-    rng = np.random.default_rng(seed)
-    start = time.perf_counter()
-    for trial in range(trials):
+    failed: list[int] = []
+    began = time.perf_counter()
+    for done, trial in enumerate(range(start, start + trials), 1):
         world.reset(seed * 100_003 + trial)
         first = len(tally.position_errors)
-        problem = run_trial(world, planner, hand, rng, tally)
+        problem = run_trial(world, planner, hand, trial_rng(seed, trial), tally)
         if problem is None:
             tally.successes += 1
         else:
+            failed.append(trial)
             tally.failures.append(f"trial {trial}: {problem}")
         if progress is not None:
             mine = tally.position_errors[first:]
+            yaws = tally.yaw_errors[first:]
             worst = f"{max(mine) * 1e3:.2f} mm" if mine else "-"
+            worst_yaw = f"{math.degrees(max(yaws)):.2f} deg" if yaws else "-"
             progress(
-                f"trial {trial + 1}/{trials}: {'ok' if problem is None else problem} "
-                f"(worst robot error {worst}; successes {tally.successes}/{trial + 1})"
+                f"trial {trial} ({done}/{trials}): {'ok' if problem is None else problem} "
+                f"(worst robot error {worst}, {worst_yaw}; successes {tally.successes}/{done})"
             )
-    wall = time.perf_counter() - start
+    wall = time.perf_counter() - began
     return Outcome(
         trials=trials,
         successes=tally.successes,
@@ -108,6 +141,7 @@ def run_trials(
         end_to_end_rtf=tally.sim_time / wall if wall else 0.0,
         ik_solve_ms=tuple(planner.ik_stats.solve_ms),
         failures=tuple(tally.failures),
+        failed_trials=tuple(failed),
     )
 
 
@@ -123,9 +157,10 @@ class Outcome:
     end_to_end_rtf: float  # simulated time / wall time of the whole run
     ik_solve_ms: tuple[float, ...]
     failures: tuple[str, ...]
+    failed_trials: tuple[int, ...] = ()  # indices of the trials that failed
 
     def to_json(self) -> dict[str, Any]:
-        """The report with exactly the keys issue 4 lists."""
+        """The report with the keys issue 4 lists, plus the indices of the failed trials."""
         pos = _stats(self.position_errors_mm)
         yaw = _stats(self.yaw_errors_deg)
         ik = np.asarray(self.ik_solve_ms) if self.ik_solve_ms else np.array([np.nan])
@@ -136,6 +171,7 @@ class Outcome:
             "yaw_error_deg": yaw,
             "real_time_factor": self.physics_rtf,
             "ik_solve_ms": {"median": float(np.median(ik)), "p99": float(np.percentile(ik, 99))},
+            "failed_trials": list(self.failed_trials),
         }
 
 
@@ -251,4 +287,6 @@ def _print_table(outcome: Outcome) -> None:
         f"IK solve time       median {ik['median']:.2f} ms, p99 {ik['p99']:.2f} ms",
     ]
     lines += [f"failed: {failure}" for failure in outcome.failures]
+    failed = ", ".join(str(t) for t in outcome.failed_trials) or "none"
+    lines.append(f"failed trials       {failed}")
     print("\n".join(lines))
