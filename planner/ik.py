@@ -22,6 +22,7 @@ from planner.errors import UnreachableTarget
 MAX_OBSTACLES: int = 16
 PARKED: np.ndarray = np.array([0.0, 0.0, -10.0])  # where unused obstacle boxes wait
 HELD_JAW: float = 0.025  # jaw travel when closed on a 5 cm cube
+POSTURE_GAIN: float = 0.1  # fraction of the posture error the null space takes per iteration
 
 
 @dataclass(frozen=True)
@@ -106,8 +107,12 @@ class ArmIk:
         self.frame = mink.FrameTask(TCP, "site", position_cost=1.0, orientation_cost=1.0,
                                     lm_damping=1e-3)
         # A light pull to the ready pose picks one configuration out of the 7-DoF arm's
-        # one-dimensional null space without moving the tool off its target.
-        self.posture = mink.PostureTask(self.model, cost=1e-3)
+        # one-dimensional null space without moving the tool off its target. It is secondary
+        # and gentle: each iteration moves the null space by POSTURE_GAIN of the posture error
+        # (with gain 1, all of it: far from the ready pose, a big jump), and once an iteration
+        # leaves the tool farther from its target than before, the rest of that solve runs
+        # on the frame task alone (see solve). Along a path of solves it still drifts home.
+        self.posture = mink.PostureTask(self.model, cost=1e-3, gain=POSTURE_GAIN)
         self.posture.set_target(HOME_Q.copy())
         self._obstacle_ids = np.array(
             [self.model.geom(f"obstacle{i}").id for i in range(MAX_OBSTACLES)]
@@ -163,17 +168,32 @@ class ArmIk:
         self.frame.set_target(target)
         self.configuration.update(np.asarray(q_start, dtype=float))
         dt = 0.05
-        pos_err = rot_err = np.inf
+        error = self.frame.compute_error(self.configuration)
+        pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+        last = float(np.linalg.norm(error))
+        tasks: list[mink.Task] = [self.frame, self.posture]
         iterations = 0
         while iterations < self.max_iterations:
             iterations += 1
             velocity = mink.solve_ik(
-                self.configuration, [self.frame, self.posture], dt, "daqp", damping=1e-6,
-                limits=self.limits,
+                self.configuration, tasks, dt, "daqp", damping=1e-6, limits=self.limits,
             )
             self.configuration.integrate_inplace(velocity, dt)
             error = self.frame.compute_error(self.configuration)
             pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+            now = float(np.linalg.norm(error))
+            if now > last and len(tasks) > 1:
+                # Where the arm is far from the ready pose the posture's null-space step is
+                # large, and its curvature pushes the tool off target; left on, it compounds.
+                # Beside the base (tool at x = 0.25 m, elbow near its limit) it sent the arm
+                # 0.5 rad round its null space within one solve for a 0.1 mm step of the
+                # target. Joint interpolation across that jump leaves the tool's line: after
+                # a release the open jaws swung 4 cm off it and back onto the cube just
+                # placed (3.6 mm error, place trial 49, seed 7); descending and correcting
+                # with a cube held, 20-50 mm, towards the table and the neighbours. Without
+                # the posture the solve converges next to where it started.
+                tasks = [self.frame]
+            last = now
             if pos_err < self.position_tolerance and rot_err < self.rotation_tolerance:
                 break
         elapsed = (time.perf_counter() - start) * 1e3

@@ -12,6 +12,16 @@ from planner.poses import tool_down, wrap
 
 PATH_STEP: float = 0.01  # metres between IK waypoints along a line
 ANGLE_STEP: float = math.radians(5.0)  # radians of wrist turn between waypoints
+# Joint interpolation between waypoints whose joints differ a lot leaves the line, and a
+# segment timed by its tool travel alone can ask the servos for more than they follow (a
+# 0.5 rad jump timed as a 1 cm step: ~10 rad/s; the open jaws swung 4 cm off the line beside
+# the base, see ArmIk.stay). So a step whose joints move more than MAX_JOINT_STEP is
+# split (down to 2**-SPLIT_DEPTH of a step), and every segment gets at least the time its
+# fastest joint needs at JOINT_SPEED.
+MAX_JOINT_STEP: float = 0.15  # radians of any joint between consecutive waypoints (a 1 cm
+# step or a 5 deg turn moves the joints by 0.1 rad at most where the IK is continuous)
+SPLIT_DEPTH: int = 4
+JOINT_SPEED: float = 0.8  # average rad/s of the fastest joint along a segment
 
 
 def min_jerk(s: float) -> float:
@@ -36,18 +46,30 @@ class ToolPose:
 
 @dataclass(frozen=True)
 class JointPath:
-    """Joint waypoints (k, 7) passed through in `duration` seconds along a min-jerk profile."""
+    """Joint waypoints (k, 7) passed through in `duration` seconds along a min-jerk profile.
+
+    `knots` (k,), rising from 0 to 1, is the fraction of the profile at which each waypoint
+    is reached; without it the waypoints are evenly spaced.
+    """
 
     waypoints: np.ndarray
     duration: float
+    knots: np.ndarray | None = None
 
     def at(self, t: float) -> np.ndarray:
         """Joint targets at time t (clamped to the ends)."""
         if self.duration <= 0.0 or len(self.waypoints) == 1:
             return self.waypoints[-1].copy()
-        u = min_jerk(t / self.duration) * (len(self.waypoints) - 1)
-        i = min(int(u), len(self.waypoints) - 2)
-        frac = u - i
+        u = min_jerk(t / self.duration)
+        if self.knots is None:
+            u *= len(self.waypoints) - 1
+            i = min(int(u), len(self.waypoints) - 2)
+            frac = u - i
+        else:
+            i = int(np.clip(np.searchsorted(self.knots, u, side="right") - 1, 0,
+                            len(self.waypoints) - 2))
+            span = self.knots[i + 1] - self.knots[i]
+            frac = min(max((u - self.knots[i]) / span, 0.0), 1.0) if span > 0 else 1.0
         return (1.0 - frac) * self.waypoints[i] + frac * self.waypoints[i + 1]
 
     @property
@@ -63,21 +85,41 @@ def line(
     speed: float = 0.25,
     turn_speed: float = 1.5,
     min_duration: float = 0.3,
+    joint_speed: float = JOINT_SPEED,
 ) -> JointPath:
     """Joint path that moves the tool along the straight segment start -> goal.
 
-    The squeeze angle turns the short way round; `speed` (m/s) and `turn_speed` (rad/s) are
-    the average rates, so the min-jerk peak is 1.875 times higher.
+    The squeeze angle turns the short way round; `speed` (m/s), `turn_speed` (rad/s) and
+    `joint_speed` (rad/s, fastest joint) bound the average rates of every segment, so the
+    min-jerk peak is 1.875 times higher. Where the joints turn fast for little tool motion
+    the waypoints are denser (MAX_JOINT_STEP) and the segment slower.
     """
     distance = float(np.linalg.norm(goal.pos - start.pos))
     turn = wrap(goal.squeeze - start.squeeze)
     steps = max(1, math.ceil(distance / PATH_STEP), math.ceil(abs(turn) / ANGLE_STEP))
     waypoints = [np.asarray(q_start, dtype=float).copy()]
-    q = waypoints[0]
-    for k in range(1, steps + 1):
-        s = k / steps
+    fractions = [0.0]
+
+    def reach(s: float, depth: int) -> None:
         pos = (1.0 - s) * start.pos + s * goal.pos
-        q = ik.solve(pos, tool_down(start.squeeze + s * turn), q).q
+        q = ik.solve(pos, tool_down(start.squeeze + s * turn), waypoints[-1]).q
+        if depth < SPLIT_DEPTH and np.max(np.abs(q - waypoints[-1])) > MAX_JOINT_STEP:
+            reach(0.5 * (fractions[-1] + s), depth + 1)
+            reach(s, depth + 1)  # solved again, warm-started from the midpoint
+            return
         waypoints.append(q)
-    duration = max(min_duration, distance / speed, abs(turn) / turn_speed)
-    return JointPath(np.array(waypoints), duration)
+        fractions.append(s)
+
+    for k in range(1, steps + 1):
+        reach(k / steps, 0)
+    q_all, s_all = np.array(waypoints), np.array(fractions)
+    ds = np.diff(s_all)
+    segment = np.maximum.reduce([
+        ds * distance / speed,
+        ds * abs(turn) / turn_speed,
+        np.max(np.abs(np.diff(q_all, axis=0)), axis=1) / joint_speed,
+    ])
+    total = float(segment.sum())
+    duration = max(min_duration, total)
+    knots = np.concatenate([[0.0], np.cumsum(segment) / total]) if total > 0 else None
+    return JointPath(q_all, duration, knots)

@@ -13,7 +13,14 @@ from planner.errors import UnreachableTarget
 from planner.grasp import away_from_neighbours, free_squeeze_angles, natural_squeeze
 from planner.ik import ArmIk, IkStats, Obstacle
 from planner.poses import tool_down, tool_squeeze_angle, wrap, yaw_error
-from planner.trajectory import ToolPose, line, min_jerk
+from planner.trajectory import (
+    JOINT_SPEED,
+    MAX_JOINT_STEP,
+    JointPath,
+    ToolPose,
+    line,
+    min_jerk,
+)
 
 EDGE = 0.05
 
@@ -68,6 +75,56 @@ def test_short_stall_beside_the_base_is_accepted_not_unreachable(ik: ArmIk) -> N
     target = np.array([0.2557, 0.1201, 0.0328])
     solution = ik.solve(target, tool_down(math.radians(-150)), HOME_Q)
     assert solution.position_error < ik.accept_position
+
+
+# Beside the base (tool at x = 0.25 m, elbow near its limit), measured in `ppbr-sim place`
+# trial 49, seed 7: a configuration the planner reached on a lift after a release.
+BESIDE_BASE_Q = np.array([0.805, -0.699, -1.605, -2.983, -1.419, 2.433, 1.214])
+BESIDE_BASE_LOW_Q = np.array([0.872, -0.983, -1.784, -2.947, -1.651, 2.187, 1.292])
+
+
+def test_small_step_beside_the_base_stays_next_to_the_warm_start(ik: ArmIk) -> None:
+    # Before: the posture task sent the arm 0.52 rad round its null space for this 0.1 mm
+    # step, and joint interpolation across that jump swung the tool millimetres off its line.
+    ik.set_obstacles([])
+    pos, rot = ik.forward(BESIDE_BASE_Q)
+    squeeze = tool_squeeze_angle(rot)
+    solution = ik.solve(pos + [0, 0, 1e-4], tool_down(squeeze), BESIDE_BASE_Q)
+    assert solution.position_error < ik.position_tolerance
+    assert np.max(np.abs(solution.q - BESIDE_BASE_Q)) < 0.05
+
+
+def test_lift_beside_the_base_keeps_the_tool_on_the_line(ik: ArmIk, full_arm) -> None:
+    # The 14 cm lift after a release there: before, a 0.57 rad jump between waypoints took
+    # the tool 2.7 mm off the line in the IK model and the open jaws 4 cm off it (and onto
+    # the cube just placed) in the physics.
+    ik.set_obstacles([])
+    pos, rot = ik.forward(BESIDE_BASE_LOW_Q)
+    start = ToolPose(pos, tool_squeeze_angle(rot))
+    path = line(ik, start, start.at_height(0.165), BESIDE_BASE_LOW_Q, 0.1)
+    assert np.max(np.abs(np.diff(path.waypoints, axis=0))) < MAX_JOINT_STEP
+    for t in np.linspace(0.0, path.duration, 200):
+        tool, _ = _tool_pose(full_arm, path.at(t))
+        assert np.linalg.norm(tool[:2] - pos[:2]) < 5e-4
+
+
+def test_joint_path_knots_time_the_waypoints() -> None:
+    waypoints = np.array([[0.0] * 7, [1.0] * 7, [3.0] * 7])
+    path = JointPath(waypoints, 2.0, np.array([0.0, 0.25, 1.0]))
+    assert np.allclose(path.at(0.0), 0.0) and np.allclose(path.at(2.0), 3.0)
+    assert np.allclose(path.at(1.0), 1.0 + 2.0 * (0.5 - 0.25) / 0.75)  # min_jerk(0.5) = 0.5
+    even = JointPath(waypoints, 2.0)
+    assert np.allclose(even.at(1.0), 1.0)
+
+
+def test_line_gives_fast_joint_segments_their_time(ik: ArmIk) -> None:
+    # The joint moves of a segment are timed at JOINT_SPEED at most (on average).
+    ik.set_obstacles([])
+    pos, rot = ik.forward(BESIDE_BASE_LOW_Q)
+    start = ToolPose(pos, tool_squeeze_angle(rot))
+    path = line(ik, start, start.at_height(0.165), BESIDE_BASE_LOW_Q, speed=10.0)
+    travel = np.max(np.abs(np.diff(path.waypoints, axis=0)), axis=1).sum()
+    assert path.duration >= travel / JOINT_SPEED - 1e-9
 
 
 def test_obstacle_between_the_jaws_blocks_the_descent(ik: ArmIk) -> None:

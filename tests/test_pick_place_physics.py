@@ -12,6 +12,7 @@ import pytest
 from planner.errors import BlockFell, GraspLost, PlacementMissed, UnreachableTarget
 from planner.pick_place import PickPlace
 from ppbr.blocks import canonical
+from scenarios.commands import place
 from sim.perception import LatticeFrame, perceive
 from sim.world import WORKSPACE, World, yaw_quat
 
@@ -171,3 +172,82 @@ def test_placement_missed_twice_raises(world: World) -> None:
         _MissFirst(misses=2).place_block(world, "cube_r5", target, -0.4)
     pos, _ = world.block_pose("cube_r5")
     assert np.linalg.norm(pos - target) > 0.015  # it really lies beside the target
+
+
+def test_side_placement_beside_the_base_lands_on_its_cell(world: World, planner: PickPlace) -> None:
+    # `ppbr-sim place` trial 49, seed 7: an anchor with a cube on top and a neighbour towards
+    # the base, then a robot side placement two cells from the anchor, tool near x = 0.25 m.
+    # Before the fix the IK jumped round the arm's null space on the lift after the release,
+    # and the open jaws swung back onto the cube: 4.4 mm / 4.8 deg from its target.
+    world.reset(1)
+    frame = LatticeFrame.on_table(0.3538, -0.0767, math.radians(-172.3))
+    for block, cell in (("cube_h0", (0, 0, 0)), ("cube_h1", (1, 0, 0)), ("cube_h2", (0, 0, 1))):
+        pos, yaw = frame.cell_to_world(cell)
+        world.set_block_pose(block, pos, yaw_quat(yaw))
+    world.settle(1.0)
+    pos, yaw = frame.cell_to_world((2, 0, 0))
+    assert pos[0] < 0.26
+    result = planner.place_block(world, "cube_r1", pos, yaw)
+    assert result.position_error < 0.002, result
+    assert result.yaw_error < math.radians(1.0), result
+    assert result.others_moved < STILL
+    seen = perceive(world, near=np.asarray(frame.origin))
+    assert seen.faults == {}
+    assert seen.state == canonical([(0, 0, 0), (1, 0, 0), (0, 0, 1), (2, 0, 0)])
+
+
+@pytest.mark.parametrize("yaw_deg", [-175.0, 165.0])
+def test_side_placement_at_the_base_leaves_its_neighbours_in_place(
+    world: World, planner: PickPlace, yaw_deg: float
+) -> None:
+    # The geometry of the failure measured in `ppbr-sim place --trials 200 --seed 7` (shared
+    # generator, trial 145): a robot side placement at cell (2, 0, 0), x = 0.26, y = 0.12,
+    # beside the base. Before the fix the IK's null-space jumps swept the held cube or the
+    # open jaws through the structure: the neighbours moved 15 mm and 18 mm (off-lattice).
+    world.reset(1)
+    yaw = math.radians(yaw_deg)
+    beside = np.array([0.26, 0.12])
+    origin = beside - 2 * 0.05 * np.array([math.cos(yaw), math.sin(yaw)])
+    frame = LatticeFrame.on_table(origin[0], origin[1], yaw)
+    for block, cell in (("cube_r0", (0, 0, 0)), ("cube_h1", (1, 0, 0))):
+        pos, cell_yaw = frame.cell_to_world(cell)
+        world.set_block_pose(block, pos, yaw_quat(cell_yaw))
+    world.settle(1.0)
+    pos, cell_yaw = frame.cell_to_world((2, 0, 0))
+    result = planner.place_block(world, "cube_r1", pos, cell_yaw)
+    assert result.others_moved < STILL, result
+    assert result.position_error < 0.002, result
+    assert result.yaw_error < math.radians(2.0), result
+    seen = perceive(world, near=np.asarray(frame.origin))
+    assert seen.faults == {}
+    assert seen.state == canonical([(0, 0, 0), (1, 0, 0), (2, 0, 0)])
+
+
+def test_place_trials_draw_from_their_own_generators(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Which trials fail depends on (seed, trial) alone: a stand-in trial fails on its first draw.
+    def fake_trial(world: Any, planner: Any, hand: Any, rng: np.random.Generator,
+                   tally: place.Tally) -> str | None:
+        return "unlucky" if rng.random() < 0.3 else None
+
+    monkeypatch.setattr(place, "run_trial", fake_trial)
+    expected = [k for k in range(3, 13) if place.trial_rng(5, k).random() < 0.3]
+    outcome = place.run_trials(10, 5, start=3)
+    assert list(outcome.failed_trials) == expected
+    assert outcome.successes == 10 - len(expected)
+    assert [f.split(":")[0] for f in outcome.failures] == [f"trial {k}" for k in expected]
+    report = outcome.to_json()
+    assert report["failed_trials"] == expected
+    assert set(report) >= {"trials", "success_rate", "position_error_mm", "yaw_error_deg",
+                           "real_time_factor", "ik_solve_ms", "failed_trials"}
+    alone = place.run_trials(1, 5, start=expected[-1])
+    assert list(alone.failed_trials) == [expected[-1]]
+
+
+def test_a_place_trial_replays_alone() -> None:
+    # Trial 1 of seed 3 run after trial 0 and run on its own: the same physics, bit for bit.
+    both = place.run_trials(2, 3)
+    alone = place.run_trials(1, 3, start=1)
+    assert alone.successes == 1 and both.successes == 2
+    count = len(alone.position_errors_mm)
+    assert both.position_errors_mm[-count:] == alone.position_errors_mm
+    assert both.yaw_errors_deg[-count:] == alone.yaw_errors_deg
