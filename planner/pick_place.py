@@ -44,6 +44,9 @@ class PlaceSettings:
 
     travel_clearance: float = 0.04  # held cube's bottom above the tallest block in transit
     release_gap: float = 0.0  # held cube's bottom above its support when let go
+    # Held cube's bottom above its support while its pose is corrected: clear of the support,
+    # so that the tool's moves are not held back by friction there (see _deliver).
+    hover_gap: float = 0.002
     side_gap: float = 0.003  # distance kept from same-layer neighbours while lowering
     pregrasp_height: float = 0.06  # tool above the cube before descending on it
     corrections: int = 2  # measurements of the held cube just above the target
@@ -225,9 +228,18 @@ class PickPlace:
         tool = self._move(mover, tool, ToolPose(high - offset, squeeze))
         self._check_held(world, mover.index, block_id)
         tool = self._correct(world, mover, tool, block_id, high, target_yaw, 1)
+        # Corrected hovering just above the support, then set down straight: corrected on
+        # the support, a cube pressed onto it sticks while the tool moves by the measured
+        # error, the pads take up the difference, and the cube springs off when the jaws
+        # open (measured: tool 1.3 mm off its command before the release, cube 2.6 mm off
+        # after it; 4.0 mm error on an up placement, place trial 102, seed 7).
+        hover = target_pos + standoff + [0, 0, max(s.hover_gap, s.release_gap)]
+        tool = self._move(mover, tool, tool.moved(hover - high), s.fine_speed)
+        tool = self._correct(world, mover, tool, block_id, hover, target_yaw, s.corrections)
         low = target_pos + standoff + [0, 0, s.release_gap]
-        tool = self._move(mover, tool, tool.moved(low - high), s.fine_speed)
-        tool = self._correct(world, mover, tool, block_id, low, target_yaw, s.corrections)
+        if np.any(low != hover):
+            tool = self._move(mover, tool, tool.moved(low - hover), s.fine_speed)
+            mover.converge()
         if np.any(standoff):
             self._move(mover, tool, tool.moved(-standoff), s.fine_speed)
             mover.converge()

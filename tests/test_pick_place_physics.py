@@ -223,6 +223,39 @@ def test_side_placement_at_the_base_leaves_its_neighbours_in_place(
     assert seen.state == canonical([(0, 0, 0), (1, 0, 0), (2, 0, 0)])
 
 
+def test_held_cube_is_corrected_clear_of_its_support(world: World) -> None:
+    # Corrected while pressed onto its support, a cube sticks there, the pads take up the
+    # tool's moves and the cube springs off when the jaws open (4.0 mm error on an up
+    # placement, place trial 102, seed 7). Every correction must find it touching only the
+    # pads.
+    planner = PickPlace()
+    fingers = {world.model.body(name).id for name in ("finger_left", "finger_right")}
+    touching: list[set[str]] = []
+    original = planner._correct
+
+    def checked(w: World, mover: Any, tool: Any, block_id: str, *rest: Any) -> Any:
+        result = original(w, mover, tool, block_id, *rest)
+        body = w.body_id(block_id)
+        others = set()
+        for contact in w.data.contact[: w.data.ncon]:
+            geom_body = w.model.geom_bodyid
+            pair = {int(geom_body[contact.geom1]), int(geom_body[contact.geom2])}
+            if body in pair and not (pair - {body}) <= fingers:
+                others.add(str(sorted(pair - {body})))
+        touching.append(others)
+        return result
+
+    planner._correct = checked  # type: ignore[method-assign]
+    world.reset(9)
+    base = np.array([0.45, 0.0, 0.025])
+    world.set_block_pose("cube_h0", base, yaw_quat(0.3))
+    world.settle(1.0)
+    result = planner.place_block(world, "cube_r2", base + [0, 0, 0.05], 0.3)
+    assert result.position_error < 0.002
+    assert len(touching) >= 2
+    assert all(not t for t in touching), touching
+
+
 def test_place_trials_draw_from_their_own_generators(monkeypatch: pytest.MonkeyPatch) -> None:
     # Which trials fail depends on (seed, trial) alone: a stand-in trial fails on its first draw.
     def fake_trial(world: Any, planner: Any, hand: Any, rng: np.random.Generator,
