@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -16,10 +17,22 @@ FINGERS: tuple[str, str] = ("finger_left", "finger_right")
 GRIPPER: str = "gripper"
 TCP: str = "tcp"
 
-# Tool pointing down over the workspace, wrist near the middle of its ranges (the Panda's
-# "ready" pose); the same values as arm.xml's keyframe "home".
-HOME_Q: np.ndarray = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
-HOME_Q.setflags(write=False)
+HOME_KEY: str = "home"
+
+
+def _home_from_keyframe(path: Path = ARM_XML, key: str = HOME_KEY) -> np.ndarray:
+    """The arm's joints in the robot file's keyframe (tool down over the workspace, the
+    Panda's "ready" pose): the one definition of the home pose."""
+    for element in ElementTree.parse(path).getroot().iter("key"):
+        if element.get("name") == key:
+            q = np.array([float(v) for v in (element.get("qpos") or "").split()][: len(JOINTS)])
+            if q.size == len(JOINTS):
+                q.setflags(write=False)
+                return q
+    raise ValueError(f"{path} has no keyframe {key!r} with {len(JOINTS)} arm joints")
+
+
+HOME_Q: np.ndarray = _home_from_keyframe()
 
 GRIPPER_OPEN: float = 0.04  # each jaw's travel: 8 cm between the pads
 GRIPPER_CLOSED: float = 0.0  # commanded while holding; the cube stops the jaws at 0.025
@@ -36,7 +49,6 @@ class ArmIndex:
     fingers_qpos: np.ndarray  # (2,) qpos addresses of the finger slides
     gripper: int  # actuator id
     tcp: int  # site id
-    hand_body: int
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> ArmIndex:
@@ -48,7 +60,6 @@ class ArmIndex:
             fingers_qpos=np.array([joint(n).qposadr[0] for n in FINGERS]),
             gripper=model.actuator(GRIPPER).id,
             tcp=model.site(TCP).id,
-            hand_body=model.body("gripper_base").id,
         )
 
     def q(self, data: mujoco.MjData) -> np.ndarray:

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.poses import QUARTER, wrap
+from sim.angles import QUARTER, wrap
 
 # Geometry of the jaws (assets/arm.xml): a finger reaches 0.052 m from the tool axis when
 # open (0.04 travel + 0.012 finger) and is 0.02 m wide across the squeeze direction.

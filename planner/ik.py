@@ -16,7 +16,7 @@ import mink
 import mujoco
 import numpy as np
 
-from planner.arm import ARM_XML, FINGERS, HOME_Q, JOINTS, TCP
+from planner.arm import ARM_XML, FINGERS, HOME_Q, TCP
 from planner.errors import UnreachableTarget
 
 MAX_OBSTACLES: int = 16
@@ -133,7 +133,6 @@ class ArmIk:
                 collision_detection_distance=0.03,
             ),
         ]
-        self._joint_ids = [self.model.joint(n).id for n in JOINTS]
 
     def set_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
         """Place the obstacle boxes; the rest stay parked below the table."""

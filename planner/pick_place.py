@@ -29,11 +29,12 @@ from planner.grasp import (
 )
 from planner.ik import ArmIk, IkStats, Obstacle
 from planner.motion import Mover
-from planner.poses import quat_tilt, quat_yaw, tool_squeeze_angle, yaw_error
+from planner.poses import tool_squeeze_angle
 from planner.trajectory import JointPath, ToolPose, line
-from sim.world import BLOCK_EDGE, World
+from sim.angles import cube_yaw, fold_quarter, toppled, upright
+from sim.layout import BLOCK_EDGE
+from sim.world import World
 
-TILT_LIMIT: float = math.radians(10.0)  # SPEC 3: beyond this a block counts as toppled
 HOME_CLEARANCE: float = 0.2  # tool height before swinging home in joint space (metres)
 HOME_JOINT_SPEED: float = 0.8  # average rad/s of the fastest joint on the way home
 
@@ -100,7 +101,7 @@ class PickPlace:
             result = PlaceResult(
                 block_id=block_id,
                 position_error=float(np.linalg.norm(pos - target_pos)),
-                yaw_error=abs(yaw_error(quat_yaw(quat), target_yaw)),
+                yaw_error=abs(fold_quarter(cube_yaw(quat) - target_yaw)),
                 others_moved=self._moved(world, before),
                 attempts=attempt,
             )
@@ -127,7 +128,7 @@ class PickPlace:
             self._let_go(world, mover)
             world.settle(max_time=2.0)
             _, quat = world.block_pose(block_id)
-            if quat_tilt(quat) > TILT_LIMIT:
+            if toppled(quat):
                 raise BlockFell(f"{block_id} toppled; cannot grasp it again") from None
         self._attempt(world, mover, block_id, target_pos, target_yaw)
         return 2
@@ -139,13 +140,6 @@ class PickPlace:
             self._home(world, mover)
         except PlannerError:
             mover.jaws(GRIPPER_OPEN, 0.2)  # the caller gets the first error, not this one
-
-    def go_home(self, world: World) -> None:
-        """Return the tool to the ready pose high above the table, jaws open."""
-        mover = Mover(world)
-        self._home(world, mover)
-        self.physics_wall += mover.physics_wall
-        self.physics_sim += mover.physics_sim
 
     # --- one attempt ----------------------------------------------------------------------
 
@@ -166,7 +160,7 @@ class PickPlace:
             )
         travel_z = self._travel_height(world, block_id, target_pos)
         tool, offset = self._pick(world, mover, block_id, others, travel_z)
-        grip_yaw = yaw_error(quat_yaw(world.block_pose(block_id)[1]), tool.squeeze)
+        grip_yaw = fold_quarter(cube_yaw(world.block_pose(block_id)[1]) - tool.squeeze)
         place_squeeze = closest(place_angles, natural_squeeze(target_pos)) - grip_yaw
         self._deliver(world, mover, tool, block_id, offset, target_pos, target_yaw,
                       place_squeeze, away_from_neighbours(target_pos, others, BLOCK_EDGE))
@@ -184,10 +178,10 @@ class PickPlace:
         s = self.settings
         idx = mover.index
         cube_pos, cube_quat = world.block_pose(block_id)
-        if quat_tilt(cube_quat) > TILT_LIMIT:
-            tilt = math.degrees(quat_tilt(cube_quat))
+        if toppled(cube_quat):
+            tilt = upright(cube_quat)[0]
             raise BlockFell(f"{block_id} is not upright ({tilt:.0f} deg)")
-        pick_angles = free_squeeze_angles(cube_pos, quat_yaw(cube_quat), others, BLOCK_EDGE)
+        pick_angles = free_squeeze_angles(cube_pos, cube_yaw(cube_quat), others, BLOCK_EDGE)
         if not pick_angles:
             raise UnreachableTarget(f"{block_id} has neighbours across both axes: no room to grip")
         squeeze = closest(pick_angles, natural_squeeze(cube_pos))
@@ -264,7 +258,7 @@ class PickPlace:
             error = pos - goal
             if np.linalg.norm(error) > self.settings.slip_limit:
                 raise GraspLost(f"{block_id} is {np.linalg.norm(error) * 1e3:.0f} mm off course")
-            yaw_err = yaw_error(quat_yaw(quat), goal_yaw)
+            yaw_err = fold_quarter(cube_yaw(quat) - goal_yaw)
             if np.linalg.norm(error) < self.settings.correction_tolerance and abs(yaw_err) < 2e-3:
                 break
             tool = self._move(
@@ -300,10 +294,10 @@ class PickPlace:
                 ) -> None:
         world.settle(max_time=2.0)
         pos, quat = world.block_pose(block_id)
-        if quat_tilt(quat) > TILT_LIMIT:
-            raise BlockFell(f"{block_id} toppled ({math.degrees(quat_tilt(quat)):.0f} deg tilt)")
+        if toppled(quat):
+            raise BlockFell(f"{block_id} toppled ({upright(quat)[0]:.0f} deg tilt)")
         error = float(np.linalg.norm(pos - target_pos))
-        yaw_err = abs(yaw_error(quat_yaw(quat), target_yaw))
+        yaw_err = abs(fold_quarter(cube_yaw(quat) - target_yaw))
         if error > self.settings.miss_limit or yaw_err > self.settings.miss_yaw:
             raise PlacementMissed(
                 f"{block_id} settled {error * 1e3:.1f} mm / {math.degrees(yaw_err):.1f} deg "

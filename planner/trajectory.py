@@ -8,7 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.ik import ArmIk
-from planner.poses import tool_down, wrap
+from planner.poses import tool_down
+from sim.angles import wrap
+from sim.profile import min_jerk
 
 PATH_STEP: float = 0.01  # metres between IK waypoints along a line
 ANGLE_STEP: float = math.radians(5.0)  # radians of wrist turn between waypoints
@@ -22,12 +24,6 @@ MAX_JOINT_STEP: float = 0.15  # radians of any joint between consecutive waypoin
 # step or a 5 deg turn moves the joints by 0.1 rad at most where the IK is continuous)
 SPLIT_DEPTH: int = 4
 JOINT_SPEED: float = 0.8  # average rad/s of the fastest joint along a segment
-
-
-def min_jerk(s: float) -> float:
-    """Minimum-jerk time scaling: 0 -> 0 and 1 -> 1 with zero velocity and acceleration."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
 @dataclass(frozen=True)
@@ -60,7 +56,7 @@ class JointPath:
         """Joint targets at time t (clamped to the ends)."""
         if self.duration <= 0.0 or len(self.waypoints) == 1:
             return self.waypoints[-1].copy()
-        u = min_jerk(t / self.duration)
+        u = float(min_jerk(t / self.duration))
         if self.knots is None:
             u *= len(self.waypoints) - 1
             i = min(int(u), len(self.waypoints) - 2)

@@ -181,7 +181,7 @@ def _next_robot_block(world: Any) -> str:
 def choose_cell(frame: Any, structure: frozenset[Cell], successor: tuple[Cell, ...]) -> Cell:
     """The physical cell that realises a quotient action: nearest the workspace centre."""
     from ppbr.blocks import realizing_cells
-    from sim.world import STRUCTURE_BOUNDS, WORKSPACE
+    from sim.layout import STRUCTURE_BOUNDS, WORKSPACE
 
     cells = realizing_cells(structure, successor)
     if not cells:
@@ -445,7 +445,7 @@ class Episode:
     def _play(self, world: Any, turn: _Turn) -> str:
         """The turn loop, in the symbolic runner's order (same draws from the same rng)."""
         from ppbr.blocks import Action, action_for_successor
-        from scenarios.policies import make_human, make_robot
+        from ppbr.policies import make_human, make_robot
         from sim.hand import Hand
 
         s = self.scenario

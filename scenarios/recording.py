@@ -29,10 +29,6 @@ CAMERA = "camera"
 _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
 
 
-class RecordingError(RuntimeError):
-    """A recording could not be written."""
-
-
 @dataclass(frozen=True)
 class GeomShape:
     """One visible geom: its entity, body, local pose and a Rerun archetype to draw it."""

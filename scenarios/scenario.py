@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-HUMANS: tuple[str, ...] = ("h2", "h0", "scripted", "noisy")
-ROBOTS: tuple[str, ...] = ("ppbr", "ioc", "oracle", "prior-only")
+from ppbr.policies import HUMANS, ROBOTS
+from sim.layout import WORKSPACE
+
 CONVENTIONS: tuple[str, ...] = ("paper", "consistent")
 
-# The build workspace of the scene (docs/ARCHITECTURE.md, "Scene layout"), metres.
-WORKSPACE_X: tuple[float, float] = (0.35, 0.65)
-WORKSPACE_Y: tuple[float, float] = (-0.15, 0.15)
+WORKSPACE_X: tuple[float, float] = WORKSPACE.x
+WORKSPACE_Y: tuple[float, float] = WORKSPACE.y
 
 FILES_DIR = Path(__file__).resolve().parent / "files"
 

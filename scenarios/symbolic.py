@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ppbr.blocks import Canonical, canonical, goal_set
-from scenarios.policies import make_human, make_robot
+from ppbr.policies import make_human, make_robot
 
 MODEL_KEYS: tuple[str, ...] = ("beta_h", "beta_r", "convention", "gamma")
 

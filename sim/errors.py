@@ -18,6 +18,10 @@ class UnknownBlock(SimError, KeyError):
         return str(self.args[0]) if self.args else "unknown block"
 
 
+class SupplyEmpty(SimError):
+    """An owner has no block left on its supply area."""
+
+
 class NotSettled(SimError):
     """The blocks kept moving for longer than the time allowed to settle."""
 

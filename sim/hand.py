@@ -13,9 +13,12 @@ import mujoco
 import numpy as np
 
 from ppbr.blocks import Cell
+from sim.angles import fold_quarter, upright, yaw_quat
 from sim.errors import HandError, PlacementFailed
-from sim.perception import LatticeFrame, fold_quarter, upright
-from sim.world import TABLE_BOUNDS, TABLE_Z, SettleResult, World, yaw_quat
+from sim.layout import TABLE_BOUNDS, TABLE_Z
+from sim.perception import LatticeFrame
+from sim.profile import min_jerk
+from sim.world import SettleResult, World
 
 HAND_BODY = "hand"
 GRIP_PREFIX = "hand_grip_"
@@ -99,10 +102,7 @@ class Hand:
 
     def next_block(self) -> str:
         """The first human cube still on the human's supply area."""
-        for block_id in self.world.block_ids("human"):
-            if self.world.on_supply(block_id):
-                return block_id
-        raise HandError("the human's supply is empty")
+        return self.world.next_block("human")
 
     # --- actions --------------------------------------------------------------------------
 
@@ -230,7 +230,7 @@ class Hand:
         duration = max(distance / cfg.speed, abs(yaw1 - yaw0) / cfg.yaw_rate, 2.0 * dt)
         n = int(np.ceil(duration / dt))
         s = np.arange(1, n + 1) / n
-        blend = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        blend = np.asarray(min_jerk(s))
         positions = pos0 + blend[:, None] * (goal - pos0)
         half = (yaw0 + blend * (yaw1 - yaw0)) / 2.0
         quats = np.stack([np.cos(half), 0.0 * half, 0.0 * half, np.sin(half)], axis=1)

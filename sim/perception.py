@@ -6,8 +6,7 @@ within 10° of the frame's (mod 90°) and its tilt within 10° of upright. Any o
 its supply area is reported by id with one fault, never rounded onto the lattice:
 `outside-workspace`, `moving`, `floating`, `toppled`, `off-lattice` (checked in this order).
 
-A cube looks the same on each of its faces, so "upright" means resting on any face: tilt is
-the angle between world z and the cube axis nearest to it, and yaw is read about that axis.
+"Upright" and "toppled" are `sim.angles`'s, shared with the hand and the planner.
 """
 
 from __future__ import annotations
@@ -18,14 +17,15 @@ import mujoco
 import numpy as np
 
 from ppbr.blocks import Cell, canonical
+from sim.angles import TOPPLED_TILT_DEG, fold_quarter, upright
 from sim.errors import PerceptionError
-from sim.world import BLOCK_EDGE, STRUCTURE_BOUNDS, TABLE_Z, World
+from sim.layout import BLOCK_EDGE, STRUCTURE_BOUNDS, TABLE_Z
+from sim.world import World
 
-FAULTS = ("outside-workspace", "moving", "floating", "toppled", "off-lattice")
 POSITION_TOL = 0.2
 """A centre maps to a lattice point within this fraction of the edge (SPEC §3)."""
 YAW_TOL_DEG = 10.0
-TILT_TOL_DEG = 10.0
+"""A yaw within this of the frame's (mod 90°) maps to the lattice (SPEC §3)."""
 MOVING_SPEED = 5e-3
 """A block whose fastest point moves faster than this (m/s) is not resting."""
 SUPPORT_GAP = 3e-3
@@ -116,23 +116,6 @@ class Perception:
         return frozenset(self.cells.values())
 
 
-def fold_quarter(angle: float) -> float:
-    """An angle folded modulo 90° into [-45°, 45°) (radians)."""
-    quarter = np.pi / 2.0
-    return float((angle + quarter / 2.0) % quarter - quarter / 2.0)
-
-
-def upright(quat_wxyz: np.ndarray) -> tuple[float, float]:
-    """Tilt of a cube from resting on a face (degrees) and its yaw about that face's normal."""
-    mat = np.empty(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat_wxyz, dtype=float))
-    rot = mat.reshape(3, 3)
-    up_axis = int(np.argmax(np.abs(rot[2])))
-    tilt = float(np.degrees(np.arccos(min(1.0, abs(rot[2, up_axis])))))
-    side = rot[:, (up_axis + 1) % 3]
-    return tilt, float(np.arctan2(side[1], side[0]))
-
-
 def _vertical_extent(world: World, block_id: str) -> tuple[float, float]:
     """Lowest and highest z of a block's box."""
     pos, quat = world.block_pose(block_id)
@@ -208,7 +191,7 @@ def read_block(world: World, block_id: str, frame: LatticeFrame) -> BlockReading
         fault = "moving"
     elif not _supported(world, block_id):
         fault = "floating"
-    elif tilt > TILT_TOL_DEG:
+    elif tilt > TOPPLED_TILT_DEG:
         fault = "toppled"
     elif offset > POSITION_TOL * frame.edge or abs(yaw_offset) > YAW_TOL_DEG or cell[2] < 0:
         fault = "off-lattice"

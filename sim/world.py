@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -9,37 +10,14 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from sim.errors import NotSettled, SceneError, UnknownBlock
+from sim.angles import yaw_quat
+from sim.errors import NotSettled, SceneError, SupplyEmpty, UnknownBlock
 
 Owner = Literal["human", "robot"]
 
 SCENE_PATH = Path(__file__).resolve().parents[1] / "assets" / "scene.xml"
-TABLE_Z = 0.0
-"""Height of the table's top surface (world frame, metres)."""
-BLOCK_EDGE = 0.05
-"""Lattice pitch and nominal cube edge (metres); the cubes' boxes are 0.2 mm smaller."""
-N_BLOCKS_PER_OWNER = 6
 SUPPLY_SITES: dict[Owner, str] = {"human": "supply_human", "robot": "supply_robot"}
 _PREFIXES: dict[str, Owner] = {"cube_h": "human", "cube_r": "robot"}
-
-
-@dataclass(frozen=True)
-class Bounds:
-    """An axis-aligned rectangle on the table (world x, y)."""
-
-    x: tuple[float, float]
-    y: tuple[float, float]
-
-    def contains(self, point: np.ndarray) -> bool:
-        """Whether the point's x, y lie inside (boundary included)."""
-        return bool(self.x[0] <= point[0] <= self.x[1] and self.y[0] <= point[1] <= self.y[1])
-
-
-WORKSPACE = Bounds(x=(0.35, 0.65), y=(-0.15, 0.15))
-"""Where anchors (the first block of a structure) go."""
-STRUCTURE_BOUNDS = Bounds(x=(0.20, 0.80), y=(-0.30, 0.30))
-"""Where any block of a structure may be: the workspace plus three cells on every side."""
-TABLE_BOUNDS = Bounds(x=(-0.30, 1.10), y=(-0.60, 0.60))
 
 
 @dataclass(frozen=True)
@@ -53,20 +31,23 @@ class SettleResult:
     """Largest block speed (m/s, rotation counted at the cube's corner) at the end."""
 
 
-def yaw_of(quat_wxyz: np.ndarray) -> float:
-    """Heading of a body's x axis about world z (radians, in (-pi, pi])."""
-    mat = np.empty(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat_wxyz, dtype=float))
-    return float(np.arctan2(mat[3], mat[0]))
+TickListener = Callable[["World"], None]
+"""Called with the world after the physics steps it asked for (see `World.add_listener`)."""
 
 
-def yaw_quat(yaw: float) -> np.ndarray:
-    """Quaternion (w, x, y, z) of a rotation by yaw about world z."""
-    return np.array([np.cos(yaw / 2.0), 0.0, 0.0, np.sin(yaw / 2.0)])
+@dataclass
+class _Listener:
+    fn: TickListener
+    every: int
 
 
 class World:
-    """The scene's model and data, with the blocks indexed by id (`cube_h0`, ..., `cube_r5`)."""
+    """The scene's model and data, with the blocks indexed by id (`cube_h0`, ..., `cube_r5`).
+
+    Observers (recorders, video) listen to the physics through `add_listener`: the world calls
+    them every `every` steps and advances in `mj_step(..., nstep=k)` blocks in between, so an
+    observer sampling at 60 Hz costs nothing on the other steps.
+    """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:
         self.model = model
@@ -99,6 +80,9 @@ class World:
         self._all_dofs = np.array([i.qvel for i in self._blocks.values()], dtype=int)
         self._all_radii = np.array([i.edge for i in self._blocks.values()]) * np.sqrt(3.0) / 2.0
         self.rng = np.random.default_rng(0)
+        self.steps = 0
+        """Physics steps taken since the last reset."""
+        self._listeners: list[_Listener] = []
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> World:
@@ -183,6 +167,13 @@ class World:
         site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, SUPPLY_SITES[owner])
         return self.data.site_xpos[site].copy(), self.model.site_size[site].copy()
 
+    def next_block(self, owner: Owner) -> str:
+        """The first of an owner's blocks still on its supply area."""
+        for block_id in self.block_ids(owner):
+            if self.on_supply(block_id):
+                return block_id
+        raise SupplyEmpty(f"the {owner}'s supply is empty")
+
     def on_supply(self, block_id: str) -> bool:
         """Whether a block's centre lies over its own owner's supply area (any height)."""
         centre, half = self.supply_site(self.owner(block_id))
@@ -208,6 +199,7 @@ class World:
         `jitter_yaw_deg`, drawn from `seed`; `self.rng` is re-seeded with it either way.
         """
         self.rng = np.random.default_rng(seed)
+        self.steps = 0
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         if key >= 0:
             mujoco.mj_resetDataKeyframe(self.model, self.data, key)
@@ -227,9 +219,30 @@ class World:
             self._hold_position_servos()
         mujoco.mj_forward(self.model, self.data)
 
+    def add_listener(self, fn: TickListener, every: int = 1) -> None:
+        """Call `fn(world)` after every `every`-th physics step (counted from the reset)."""
+        if every < 1:
+            raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
+        self._listeners.append(_Listener(fn, int(every)))
+
+    def remove_listener(self, fn: TickListener) -> None:
+        """Stop calling `fn`."""
+        self._listeners = [item for item in self._listeners if item.fn is not fn]
+
     def step(self, n: int = 1) -> None:
-        """Advance the physics by n timesteps."""
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        """Advance the physics by n timesteps, calling listeners at their steps."""
+        if not self._listeners:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            self.steps += n
+            return
+        while n > 0:
+            block = min(min(item.every - self.steps % item.every for item in self._listeners), n)
+            mujoco.mj_step(self.model, self.data, nstep=block)
+            self.steps += block
+            n -= block
+            for item in self._listeners:
+                if self.steps % item.every == 0:
+                    item.fn(self)
 
     def settle(
         self,

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.errors import HandError, PlacementFailed
+from sim.errors import HandError, PlacementFailed, SupplyEmpty
 from sim.hand import Hand
+from sim.layout import TABLE_Z, WORKSPACE
 from sim.perception import LatticeFrame
-from sim.world import TABLE_Z, WORKSPACE, World
+from sim.world import World
 
 POSITION_TOL = 2e-3
 YAW_TOL_DEG = 1.0
@@ -101,7 +102,7 @@ def test_supply_runs_out(world: World) -> None:
     hand = Hand(world)
     for i in range(6):
         world.set_block_pose(f"cube_h{i}", np.array([0.3 + 0.08 * i, 0.0, 0.025]))
-    with pytest.raises(HandError, match="empty"):
+    with pytest.raises(SupplyEmpty, match="empty"):
         hand.next_block()
 
 

@@ -12,15 +12,16 @@ from planner.arm import ARM_XML, HOME_Q, ArmIndex
 from planner.errors import UnreachableTarget
 from planner.grasp import away_from_neighbours, free_squeeze_angles, natural_squeeze
 from planner.ik import ArmIk, IkStats, Obstacle
-from planner.poses import tool_down, tool_squeeze_angle, wrap, yaw_error
+from planner.poses import tool_down, tool_squeeze_angle
 from planner.trajectory import (
     JOINT_SPEED,
     MAX_JOINT_STEP,
     JointPath,
     ToolPose,
     line,
-    min_jerk,
 )
+from sim.angles import fold_quarter, wrap
+from sim.profile import min_jerk
 
 EDGE = 0.05
 
@@ -184,9 +185,9 @@ def test_min_jerk_profile() -> None:
 
 
 def test_yaw_error_respects_the_cube_symmetry() -> None:
-    assert yaw_error(math.radians(91.0), math.radians(1.0)) == pytest.approx(0.0, abs=1e-12)
-    assert yaw_error(math.radians(44.0), 0.0) == pytest.approx(math.radians(44.0))
-    assert yaw_error(math.radians(46.0), 0.0) == pytest.approx(math.radians(-44.0))
+    assert fold_quarter(math.radians(91.0) - math.radians(1.0)) == pytest.approx(0.0, abs=1e-12)
+    assert fold_quarter(math.radians(44.0)) == pytest.approx(math.radians(44.0))
+    assert fold_quarter(math.radians(46.0)) == pytest.approx(math.radians(-44.0))
 
 
 def test_jaws_never_close_towards_a_neighbour() -> None:

@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from ppbr.blocks import canonical
+from sim.angles import fold_quarter, upright
 from sim.errors import PerceptionError
 from sim.hand import Hand
-from sim.perception import LatticeFrame, anchor_frame, fold_quarter, perceive, upright
-from sim.world import BLOCK_EDGE, TABLE_Z, WORKSPACE, World
+from sim.layout import BLOCK_EDGE, TABLE_Z, WORKSPACE
+from sim.perception import LatticeFrame, anchor_frame, perceive
+from sim.world import World
 
 # The paper's states and goals (SPEC §2), in a gravity-buildable order.
 STRUCTURES = {

@@ -13,8 +13,10 @@ from planner.errors import BlockFell, GraspLost, PlacementMissed, UnreachableTar
 from planner.pick_place import PickPlace
 from ppbr.blocks import canonical
 from scenarios.commands import place
+from sim.angles import yaw_quat
+from sim.layout import WORKSPACE
 from sim.perception import LatticeFrame, perceive
-from sim.world import WORKSPACE, World, yaw_quat
+from sim.world import World
 
 pytestmark = pytest.mark.slow
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ppbr.blocks import Action, actions, parse_state
-from scenarios.policies import PolicyError, RobotDecision, make_human, make_robot
+from ppbr.policies import PolicyError, RobotDecision, make_human, make_robot
 
 UP = parse_state("up")
 SIDE = parse_state("side")

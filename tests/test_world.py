@@ -7,10 +7,12 @@ import time
 import numpy as np
 import pytest
 
+from sim.angles import cube_yaw
 from sim.errors import NotSettled, SceneError, UnknownBlock
 from sim.hand import Hand
+from sim.layout import BLOCK_EDGE, TABLE_Z, WORKSPACE
 from sim.perception import LatticeFrame
-from sim.world import BLOCK_EDGE, TABLE_Z, WORKSPACE, World, yaw_of
+from sim.world import World
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +52,7 @@ def test_reset_is_seeded_and_jitter_is_bounded(world: World) -> None:
     for block, row in zip(world.block_ids(), a, strict=True):
         home, _ = world.home_pose(block)
         assert np.all(np.abs(row[:2] - home[:2]) <= 0.004)
-        assert abs(np.degrees(yaw_of(row[3:]))) <= 5.0
+        assert abs(np.degrees(cube_yaw(row[3:]))) <= 5.0
     world.reset(0)
 
 

@@ -9,7 +9,7 @@ import importlib
 _MEMOS: dict[str, tuple[str, ...]] = {
     "ppbr.blocks.group": ("_canonical",),
     "ppbr.blocks.actions": ("_successors", "_actions"),
-    "ppbr.blocks.reward": ("_best_overlap",),
+    "ppbr.blocks.reward": ("best_overlap",),
     "ppbr.blocks.dp": ("_v_team", "_v_alone"),
     "ppbr.blocks.library": ("enumerate_structures", "library"),
     "ppbr.blocks.builder": ("_build",),

@@ -22,7 +22,7 @@ from functools import lru_cache
 from ppbr.blocks.actions import _actions
 from ppbr.blocks.errors import BlocksError
 from ppbr.blocks.group import Canonical, canonical
-from ppbr.blocks.reward import _best_overlap
+from ppbr.blocks.reward import best_overlap
 
 Cells = Iterable[Iterable[int]]
 
@@ -36,7 +36,7 @@ def _gamma(gamma: float) -> float:
 
 def _reward(before: Canonical, after: Canonical, goal: Canonical) -> int:
     # score(S; g) = 2 max|S ∩ σg| − |S| on forms already canonical (no re-validation)
-    gained = _best_overlap(after, goal) - _best_overlap(before, goal)
+    gained = best_overlap(after, goal) - best_overlap(before, goal)
     return 2 * gained - (len(after) - len(before))
 
 

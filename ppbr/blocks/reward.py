@@ -13,13 +13,9 @@ from functools import lru_cache
 from ppbr.blocks.group import Canonical, canonical, rotate
 
 
-def best_overlap(structure: Iterable[Iterable[int]], goal: Iterable[Iterable[int]]) -> int:
-    """max over σ ∈ G of |S ∩ σg| (0 when no embedding meets S)."""
-    return _best_overlap(canonical(structure), canonical(goal))
-
-
 @lru_cache(maxsize=1 << 18)
-def _best_overlap(state: Canonical, goal: Canonical) -> int:
+def best_overlap(state: Canonical, goal: Canonical) -> int:
+    """max over σ ∈ G of |S ∩ σg| for canonical S and g (cached: the DP asks it often)."""
     best = 0
     for k in range(4):
         image = [rotate(q, k) for q in goal]
@@ -35,7 +31,7 @@ def _best_overlap(state: Canonical, goal: Canonical) -> int:
 def score(structure: Iterable[Iterable[int]], goal: Iterable[Iterable[int]]) -> int:
     """score(S; g) = 2 max_σ |S ∩ σg| − |S|."""
     state = canonical(structure)
-    return 2 * _best_overlap(state, canonical(goal)) - len(state)
+    return 2 * best_overlap(state, canonical(goal)) - len(state)
 
 
 def placement_reward(

@@ -201,8 +201,8 @@ def run_trial(
     from planner.errors import PlannerError
     from ppbr.blocks import canonical
     from sim.errors import SimError
+    from sim.layout import WORKSPACE
     from sim.perception import LatticeFrame, perceive
-    from sim.world import WORKSPACE
 
     x = rng.uniform(*WORKSPACE.x)
     y = rng.uniform(*WORKSPACE.y)
@@ -219,12 +219,12 @@ def run_trial(
         pos, yaw = frame.cell_to_world(cell)
         try:
             if who == "robot":
-                block = _next_block(world, "robot")
+                block = world.next_block("robot")
                 result = planner.place_block(world, block, pos, yaw)
                 tally.position_errors.append(result.position_error)
                 tally.yaw_errors.append(result.yaw_error)
             else:
-                hand.place(_next_block(world, "human"), pos, yaw)
+                hand.place(world.next_block("human"), pos, yaw)
         except (PlannerError, SimError) as exc:
             return f"{who} {kind} at {cell}: {type(exc).__name__}: {exc}"
         cells.add(cell)
@@ -237,19 +237,12 @@ def run_trial(
     return None
 
 
-def _next_block(world: Any, owner: str) -> str:
-    for block_id in world.block_ids(owner):
-        if world.on_supply(block_id):
-            return block_id
-    raise RuntimeError(f"the {owner}'s supply is empty")
-
-
 def _pick_cell(
     cells: set[Cell], kind: str, who: str, frame: Any, rng: np.random.Generator
 ) -> Cell | None:
     """A random free cell of the given kind next to the structure (and, for the robot, one
     whose jaws have room: no neighbours across both horizontal axes)."""
-    from sim.world import STRUCTURE_BOUNDS
+    from sim.layout import STRUCTURE_BOUNDS
 
     if kind == "up":
         tops = [c for c in cells if (c[0], c[1], c[2] + 1) not in cells and c[2] + 1 < MAX_HEIGHT]
