@@ -7,6 +7,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from scenarios.commands.parsing import CliError
+
 # Order is the order shown in --help.
 COMMAND_MODULES: tuple[str, ...] = (
     "run",
@@ -17,10 +19,6 @@ COMMAND_MODULES: tuple[str, ...] = (
     "place",
     "bench",
 )
-
-
-class CliError(Exception):
-    """A user error: printed as one line on stderr, exit status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,6 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.commands.parsing import CliError
+from scenarios.sweep_spec import SweepSpec
+
 
 @dataclass(frozen=True)
 class EpisodeJob:
@@ -49,7 +52,9 @@ class EpisodeOutcome:
     success: bool
     symbolic_built_goal: str | None
     symbolic_success: bool
-    error: str | None
+    fault_type: str | None  # the exception's class name when the episode faulted or erred
+    error: str | None  # "Type at where: message"
+    perceived_matches_intended: bool
     wall_s: float
     sim_s: float
 
@@ -100,13 +105,15 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
         success=result.success,
         symbolic_built_goal=twin.built_goal,
         symbolic_success=twin.success,
+        fault_type=result.error["type"] if result.error is not None else None,
         error=error,
+        perceived_matches_intended=result.perceived_matches_intended,
         wall_s=result.wall_seconds,
         sim_s=result.sim_seconds,
     )
 
 
-def _jobs(spec: Any) -> tuple[list[Any], list[EpisodeJob]]:
+def _jobs(spec: SweepSpec) -> tuple[list[Any], list[EpisodeJob]]:
     from scenarios.symbolic import cells
 
     robot_options = dict(getattr(spec, "robot_options", {}))
@@ -132,9 +139,8 @@ def _rows(cell_list: list[Any], outcomes: list[EpisodeOutcome]) -> list[dict[str
     rows = []
     for cell in cell_list:
         mine = by_cell.get(cell.index, [])
-        done = [o for o in mine if o.status in ("ok", "abstained")]
-        compared = [o for o in done]
-        agree = sum(o.built_goal == o.symbolic_built_goal for o in compared)
+        done = [o for o in mine if o.status == "ok"]
+        agree = sum(o.built_goal == o.symbolic_built_goal for o in done)
         rows.append(
             {
                 "goals": list(cell.goals),
@@ -150,7 +156,7 @@ def _rows(cell_list: list[Any], outcomes: list[EpisodeOutcome]) -> list[dict[str
                 if mine
                 else None,
                 "agree": agree,
-                "disagree": len(compared) - agree,
+                "disagree": len(done) - agree,
             }
         )
     return rows
@@ -167,12 +173,8 @@ def _progress(done: int, total: int, outcome: EpisodeOutcome, start: float) -> N
     sys.stderr.flush()
 
 
-def run(args: argparse.Namespace) -> dict[str, Any]:
+def run(spec: SweepSpec, args: argparse.Namespace) -> dict[str, Any]:
     """Run the sweep, print the table unless `args.json`, and return the JSON-able result."""
-    from scenarios.cli import CliError
-    from scenarios.commands.sweep import parse_spec
-
-    spec = parse_spec(args)
     if spec.start:
         raise CliError("--state: the physical sweep starts from the empty table; omit --state")
     cell_list, jobs = _jobs(spec)
@@ -192,8 +194,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 outcomes.append(outcome)
                 _progress(len(outcomes), len(jobs), outcome, start)
     rows = _rows(cell_list, outcomes)
-    faults = Counter(o.error.split(" at ")[0] for o in outcomes if o.error)
-    completed = [o for o in outcomes if o.status in ("ok", "abstained")]
+    faults = Counter(o.fault_type for o in outcomes if o.fault_type is not None)
+    completed = [o for o in outcomes if o.status == "ok"]
     result: dict[str, Any] = {
         "rows": rows,
         "episodes": len(outcomes),

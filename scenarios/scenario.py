@@ -44,7 +44,6 @@ _KNOWN_KEYS: frozenset[str] = frozenset(
         "robot_options",
         "anchor",
         "seed",
-        "edge",
     }
 )
 
@@ -78,7 +77,6 @@ class Scenario:
     robot: str
     anchor: Anchor | None  # None: drawn from the seed
     seed: int
-    edge: float = 0.05
     description: str = ""
     human_options: Mapping[str, Any] = field(default_factory=dict)
     robot_options: Mapping[str, Any] = field(default_factory=dict)
@@ -89,6 +87,11 @@ class Scenario:
     def run_robots(self) -> tuple[str, ...]:
         """The robots to run by default: `robots` if the file lists them, else `robot`."""
         return self.robots or (self.robot,)
+
+    def model(self) -> dict[str, Any]:
+        """beta_h, beta_r, convention and gamma, as both players use them."""
+        return {"beta_h": self.beta_h, "beta_r": self.beta_r, "convention": self.convention,
+                "gamma": self.gamma}
 
     def prior_dict(self) -> dict[str, float]:
         """The prior as goal -> probability."""
@@ -235,7 +238,6 @@ def from_dict(
         robot=_choice(_required(raw, "robot", source), ROBOTS, source, "robot"),
         anchor=anchor,
         seed=_integer(raw.get("seed", 0), source, "seed"),
-        edge=_edge(raw.get("edge", 0.05), source),
         description=_string(raw.get("description", ""), source, "description", allow_empty=True),
         human_options=_table(raw.get("human_options", {}), source, "human_options"),
         robot_options=_table(raw.get("robot_options", {}), source, "robot_options"),
@@ -301,13 +303,6 @@ def _integer(value: Any, source: str, key: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise ScenarioError(f"{source}: field {key!r}: expected an integer >= 0, got {value!r}")
     return int(value)
-
-
-def _edge(value: Any, source: str) -> float:
-    edge = _number(value, source, "edge")
-    if not 0.01 <= edge <= 0.2:
-        raise ScenarioError(f"{source}: field 'edge': must be in [0.01, 0.2] m, got {edge}")
-    return edge
 
 
 def _table(value: Any, source: str, key: str) -> dict[str, Any]:

@@ -1,5 +1,5 @@
-"""Whole symbolic episodes and sweeps: the human places first, then the robot, alternately,
-until the structure has the goals' size; success iff it is the true goal (up to the group).
+"""Symbolic episodes and sweeps, played by the one turn loop (`scenarios.loop`) in the
+symbolic world; success iff the final structure is the true goal (up to the group).
 
 Seeded: an episode's draws come from `numpy.random.default_rng(seed)`, and a sweep gives
 episode k of cell c the seed sequence (seed, c, k), so any cell can be rerun alone.
@@ -11,56 +11,13 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from ppbr.blocks import Canonical, canonical, goal_set
-from ppbr.policies import make_human, make_robot
-
-MODEL_KEYS: tuple[str, ...] = ("beta_h", "beta_r", "convention", "gamma")
-
-
-@dataclass(frozen=True)
-class StepRecord:
-    """One placement turn: who acted, on which state, what it did and what the robot believed."""
-
-    step: int
-    actor: str  # "human" or "robot"
-    state_before: Canonical
-    action: str | None  # label; None: the robot abstained
-    state_after: Canonical
-    r1_posterior: dict[str, float] | None = None  # robot turns only
-    r3_posterior: dict[str, float] | None = None
-    belief: dict[str, float] | None = None
-    off_model: bool = False
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """The steps of one episode, the final structure and whether it is the true goal."""
-
-    goals: tuple[str, ...]
-    true_goal: str
-    prior: dict[str, float]
-    human: str
-    robot: str
-    steps: tuple[StepRecord, ...]
-    final: Canonical
-    built_goal: str | None  # the goal of the set the final structure is, if any
-    success: bool
-    abstentions: int = 0
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-able dict (cells as lists)."""
-        data = asdict(self)
-        data["final"] = [list(c) for c in self.final]
-        for step in data["steps"]:
-            step["state_before"] = [list(c) for c in step["state_before"]]
-            step["state_after"] = [list(c) for c in step["state_after"]]
-        return data
+from ppbr.blocks import Canonical, canonical, goal_set, prior_vector
+from scenarios.loop import play
+from scenarios.records import EpisodeResult, EpisodeSetup
+from scenarios.worlds import SymbolicWorld, TurnWorld
 
 
 def prior_for(goals: Sequence[str], first: float) -> dict[str, float]:
@@ -81,63 +38,25 @@ def run_episode(
     start: Sequence[Sequence[int]] = (),
     human_options: Mapping[str, Any] | None = None,
     robot_options: Mapping[str, Any] | None = None,
+    world: TurnWorld | None = None,
     **model: Any,
 ) -> EpisodeResult:
-    """One seeded episode; `model` holds beta_h, beta_r, convention, gamma for both players."""
-    names, forms = goal_set(goals)
-    unknown = set(model) - set(MODEL_KEYS)
-    if unknown:
-        raise ValueError(f"unknown model option(s) {sorted(unknown)}; use {MODEL_KEYS}")
-    rng = np.random.default_rng(seed)
-    h_opts = {**model, **(human_options or {})}
-    r_opts = {**model, **(robot_options or {})}
-    if robot == "oracle":
-        r_opts.setdefault("true_goal", true_goal)
-    person = make_human(human, names, true_goal, **h_opts)
-    helper = make_robot(robot, names, prior, **r_opts)
-    initial = dict(helper.belief)
-    size = len(forms[0])
-    state = canonical(start)
-    steps: list[StepRecord] = []
-    abstained = 0
-    while len(state) < size:
-        before = state
-        action = person.act(before, dict(helper.belief), rng)
-        state = action.successor
-        steps.append(StepRecord(len(steps), "human", before, action.label, state))
-        if len(state) >= size:
-            break
-        decision = helper.respond(before, action, rng)
-        after = decision.action.successor if decision.action else state
-        abstained += decision.action is None
-        steps.append(
-            StepRecord(
-                len(steps),
-                "robot",
-                state,
-                decision.action.label if decision.action else None,
-                after,
-                decision.r1_posterior,
-                decision.r3_posterior,
-                decision.belief,
-                decision.off_model,
-                decision.reason,
-            )
-        )
-        state = after
-    built = next((n for n, f in zip(names, forms, strict=True) if f == state), None)
-    return EpisodeResult(
+    """One seeded episode in the symbolic world (or `world`), through the one turn loop;
+    `model` holds beta_h, beta_r, convention, gamma for both players."""
+    names, _ = goal_set(goals)
+    belief = dict(zip(names, prior_vector(prior, names), strict=True))
+    setup = EpisodeSetup(
         goals=names,
         true_goal=true_goal,
-        prior=initial,
+        prior=belief,
         human=human,
         robot=robot,
-        steps=tuple(steps),
-        final=state,
-        built_goal=built,
-        success=built == true_goal,
-        abstentions=abstained,
+        model=model,
+        human_options=dict(human_options or {}),
+        robot_options=dict(robot_options or {}),
+        start=canonical(start),
     )
+    return play(setup, world or SymbolicWorld(), seed=seed, strict=True)
 
 
 @dataclass(frozen=True)

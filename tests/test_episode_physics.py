@@ -16,31 +16,39 @@ import pytest  # noqa: E402
 import rerun as rr  # noqa: E402
 
 from scenarios import episode, scenario, symbolic  # noqa: E402
+from scenarios.records import EpisodeResult  # noqa: E402
 from scenarios.scenario import Scenario  # noqa: E402
 
 
-def _symbolic(s: Scenario) -> symbolic.EpisodeResult:
+def _symbolic(s: Scenario) -> EpisodeResult:
     return symbolic.run_episode(
         s.goals, s.true_goal, s.prior_dict(), s.human, s.robot, seed=s.seed,
-        human_options=dict(s.human_options), robot_options=dict(s.robot_options),
-        beta_h=s.beta_h, beta_r=s.beta_r, convention=s.convention, gamma=s.gamma,
+        human_options=dict(s.human_options), robot_options=dict(s.robot_options), **s.model(),
     )
 
 
-def _assert_agrees(physical: episode.EpisodeResult, sym: symbolic.EpisodeResult) -> None:
-    assert len(physical.steps) == len(sym.steps)
+def _sequence(result: EpisodeResult) -> list[tuple]:
+    """(actor, perceived action, R1, R3, decision) per step, the robot's input and output."""
+    return [(st.actor, st.action, st.r1_posterior, st.r3_posterior, st.decision)
+            for st in result.steps]
+
+
+def _assert_agrees(physical: EpisodeResult, sym: EpisodeResult) -> None:
+    assert physical.world == "physical" and sym.world == "symbolic"
+    assert len(physical.steps) == len(sym.steps) > 0
     for p, q in zip(physical.steps, sym.steps, strict=True):
-        assert (p.actor, p.action) == (q.actor, q.action), f"step {q.step}"
-        assert [tuple(c) for c in p.state_after] == list(q.state_after), f"step {q.step}"
-        if q.actor == "robot":
-            for mine, theirs in ((p.r1_posterior, q.r1_posterior),
-                                 (p.r3_posterior, q.r3_posterior), (p.belief, q.belief)):
-                assert mine is not None and theirs is not None
+        assert (p.actor, p.action, p.intended_action, p.decision) == (
+            q.actor, q.action, q.intended_action, q.decision), f"step {q.step}"
+        assert p.state_after == q.state_after, f"step {q.step}"
+        for mine, theirs in ((p.r1_posterior, q.r1_posterior),
+                             (p.r3_posterior, q.r3_posterior), (p.belief, q.belief)):
+            assert (mine is None) == (theirs is None)
+            if theirs is not None:
                 assert mine.keys() == theirs.keys()
                 for goal in theirs:
                     assert mine[goal] == pytest.approx(theirs[goal], abs=1e-12)
-            assert p.off_model == q.off_model
-    assert [tuple(c) for c in physical.final_state] == list(sym.final)
+        assert p.off_model == q.off_model
+    assert physical.final_state == sym.final_state
     assert physical.built_goal == sym.built_goal
     assert physical.success == sym.success
 
@@ -81,27 +89,17 @@ def test_off_model_human_action_makes_the_robot_abstain() -> None:
     _assert_agrees(result, _symbolic(s))
 
 
-class _FailingPlacer:
-    name = "failing"
+def _failing_place_block(exc: Exception):
+    def place_block(self, world, block_id, target_pos, target_yaw):
+        raise exc
 
-    def __init__(self, exc: Exception) -> None:
-        self.exc = exc
-
-    def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> None:
-        raise self.exc
+    return place_block
 
 
-class _OffLatticePlacer:
+def _off_lattice_place_block(self, world, block_id, target_pos, target_yaw):
     """Puts the robot's block 1.5 cm off its cell: perception must report it."""
-
-    name = "off-lattice"
-
-    def __init__(self, world) -> None:
-        self.world = world
-
-    def place(self, block_id: str, target_pos: np.ndarray, target_yaw: float) -> None:
-        self.world.set_block_pose(block_id, np.asarray(target_pos) + [0.015, 0.0, 0.0])
-        self.world.settle(1.0)
+    world.set_block_pose(block_id, np.asarray(target_pos) + [0.015, 0.0, 0.0])
+    world.settle(1.0)
 
 
 def _chunks(path: Path) -> dict[str, int]:
@@ -117,13 +115,16 @@ def test_planner_failure_leaves_readable_records(
 ) -> None:
     from planner.errors import GraspLost
 
-    monkeypatch.setattr(episode, "make_placer", lambda world: _FailingPlacer(GraspLost("slip")))
+    from planner.pick_place import PickPlace
+
+    monkeypatch.setattr(PickPlace, "place_block", _failing_place_block(GraspLost("slip")))
     s = scenario.load("corrigibility").with_overrides(robot="ppbr")
     result = episode.run_episode(s, rrd_path=tmp_path / "ppbr.rrd")
     assert result.status == "fault" and not result.success
     assert result.error == {"where": "step 1 (robot)", "type": "GraspLost", "message": "slip"}
     last = result.steps[-1]
-    assert (last.actor, last.action, last.decision) == ("robot", "up", "fault")
+    assert (last.actor, last.action, last.intended_action, last.decision) == (
+        "robot", None, "up", "fault")
     assert "GraspLost" in last.reason
     json.dumps(result.to_json(), allow_nan=False)  # strict JSON (inf written as "inf")
     rows = _chunks(tmp_path / "ppbr.rrd")
@@ -132,12 +133,14 @@ def test_planner_failure_leaves_readable_records(
 
 
 def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(episode, "make_placer", _OffLatticePlacer)
+    from planner.pick_place import PickPlace
+
+    monkeypatch.setattr(PickPlace, "place_block", _off_lattice_place_block)
     s = scenario.load("corrigibility").with_overrides(robot="ioc")
     result = episode.run_episode(s)
     assert result.status == "fault"
     assert result.error is not None and result.error["type"] == "PerceptionFault"
-    assert result.faults == [{"step": 1, "block": "cube_r0", "fault": "off-lattice"}]
+    assert result.faults == ({"step": 1, "block": "cube_r0", "fault": "off-lattice"},)
 
 
 def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
@@ -147,9 +150,10 @@ def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
     cell_list = cells([("T", "L")], [0.2], ["h2"], ["ioc"], 3, seed=0, true_goals=["T"])
 
     def outcome(k: int, status: str, built: str | None, twin: str) -> ps.EpisodeOutcome:
-        return ps.EpisodeOutcome(0, k, status, built, built == "T", twin, twin == "T",
-                                 None if status == "ok" else "GraspLost at step 1 (robot): x",
-                                 1.0, 30.0)
+        fault = None if status == "ok" else "GraspLost"
+        return ps.EpisodeOutcome(0, k, status, built, built == "T", twin, twin == "T", fault,
+                                 None if fault is None else f"{fault} at step 1 (robot): x",
+                                 True, 1.0, 30.0)
 
     rows = ps._rows(cell_list, [outcome(0, "ok", "L", "L"), outcome(1, "ok", "T", "L"),
                                 outcome(2, "fault", None, "T")])
@@ -158,7 +162,8 @@ def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
         "episodes": 3, "completed": 2, "faults": 1, "success_rate": 0.5,
         "symbolic_success_rate": pytest.approx(1 / 3), "agree": 1, "disagree": 1,
     }]
-    assert ps.world_seed((0, 1, 2)) == ps.world_seed((0, 1, 2)) != ps.world_seed((0, 1, 3))
+    seeds = {ps.world_seed((0, 1, k)) for k in range(50)}
+    assert len(seeds) == 50 and all(0 <= x < 2**32 for x in seeds)
 
 
 @pytest.mark.slow
@@ -216,8 +221,8 @@ def test_physical_sweep_through_the_cli(capsys: pytest.CaptureFixture) -> None:
     result = json.loads(capsys.readouterr().out)
     (row,) = result["rows"]
     assert (row["robot"], row["true_goal"], row["episodes"]) == ("ppbr", "T", 1)
-    assert row["completed"] + row["faults"] == 1
-    assert result["agreement"]["agree"] == result["agreement"]["compared"] == row["completed"]
+    assert (row["completed"], row["faults"], row["success_rate"]) == (1, 0, 1.0)
+    assert result["agreement"] == {"compared": 1, "agree": 1}
     assert main([*argv[:-1], "--state", "up"]) == 2  # physics starts from the empty table
 
 
@@ -244,4 +249,4 @@ def test_off_lattice_human_block_makes_the_robot_abstain(monkeypatch: pytest.Mon
         ("human", "place"), ("robot", "place"), ("human", "fault"), ("robot", "abstain"),
     ]
     assert "off-lattice" in result.steps[-1].reason
-    assert result.faults == [{"step": 2, "block": "cube_h1", "fault": "off-lattice"}]
+    assert result.faults == ({"step": 2, "block": "cube_h1", "fault": "off-lattice"},)

@@ -91,14 +91,28 @@ def test_cell_between_perpendicular_neighbours_is_unreachable(
         planner.place_block(world, "cube_r0", centre, 0.0)
 
 
-def test_toppled_block_is_reported(world: World, planner: PickPlace) -> None:
+def test_toppled_block_is_reported(planner: PickPlace) -> None:
+    # Held at a 30 deg lean by gravity compensation: tilted from every face-down orientation.
+    world = World.load()  # its own: the model is changed
+    world.reset(4)
+    pos, _ = world.block_pose("cube_r3")
+    world.model.body_gravcomp[world.body_id("cube_r3")] = 1.0
+    lean = math.radians(30.0)
+    world.set_block_pose("cube_r3", pos + [0, 0, 0.02],
+                         np.array([math.cos(lean / 2), math.sin(lean / 2), 0.0, 0.0]))
+    with pytest.raises(BlockFell, match="not upright"):
+        planner.place_block(world, "cube_r3", np.array([0.5, 0.0, 0.025]), 0.0)
+
+
+def test_cube_on_its_side_is_upright_and_placed(world: World, planner: PickPlace) -> None:
+    # SPEC 3: a cube resting on any face is upright, for the planner as for perception.
     world.reset(4)
     pos, _ = world.block_pose("cube_r3")
     on_side = np.array([math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0])
     world.set_block_pose("cube_r3", pos, on_side)
     world.settle(1.0)
-    with pytest.raises(BlockFell):
-        planner.place_block(world, "cube_r3", np.array([0.5, 0.0, 0.025]), 0.0)
+    result = planner.place_block(world, "cube_r3", np.array([0.5, 0.0, 0.025]), 0.0)
+    assert result.position_error < 2e-3 and result.yaw_error < math.radians(1.0)
 
 
 def test_too_heavy_a_block_slips_out_and_is_retried_once(world: World) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from ppbr.blocks import goal, parse_state
@@ -16,7 +18,7 @@ def test_from_up_ioc_builds_l_and_ppbr_builds_t_below_a_third(b):
     ioc = run_episode(("T", "L"), "T", prior, "h2", "ioc", seed=1, start=UP)
     pp = run_episode(("T", "L"), "T", prior, "h2", "ppbr", seed=1, start=UP)
     assert ioc.built_goal == "L" and not ioc.success
-    assert pp.built_goal == "T" and pp.success and pp.final == goal("T")
+    assert pp.built_goal == "T" and pp.success and pp.final_state == goal("T")
     assert [s.actor for s in pp.steps] == ["human", "robot"]
     assert pp.steps[1].r3_posterior["T"] == pytest.approx(1.0)
     assert ioc.steps[1].r1_posterior["T"] == pytest.approx(2 * b / (1 + b))
@@ -25,11 +27,13 @@ def test_from_up_ioc_builds_l_and_ppbr_builds_t_below_a_third(b):
 def test_episode_from_empty_alternates_and_is_reproducible():
     a = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=7)
     b = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=7)
-    assert a == b
+    assert replace(a, wall_seconds=0.0) == replace(b, wall_seconds=0.0)
+    assert a.steps and a.steps != run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr",
+                                              seed=7, robot_options={"prefer": ("side",)}).steps
     assert [s.actor for s in a.steps] == ["human", "robot", "human", "robot"]
     assert a.steps[0].action == "place"
     assert a.steps[1].r1_posterior == pytest.approx({"T": 0.2, "L": 0.8})  # uninformative
-    assert len(a.final) == 4 and a.success
+    assert len(a.final_state) == 4 and a.success
     for before, after in zip(a.steps, a.steps[1:], strict=False):
         assert after.state_before == before.state_after
 
@@ -68,7 +72,7 @@ def test_noisy_human_can_make_the_robot_abstain_and_the_episode_still_ends():
             seed=seed,
             human_options={"epsilon": 0.5},
         )
-        assert len(result.final) == 4
+        assert len(result.final_state) == 4
         abstained += result.abstentions
         for step in result.steps:
             if step.actor == "robot" and step.action is None:

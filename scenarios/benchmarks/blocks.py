@@ -22,7 +22,7 @@ SWEEP_EPISODES = 25  # 5 priors × 2 true goals × 2 humans × 2 robots × 25 = 
 
 def _clear_all() -> None:
     """Block-world memos and the policies' per-game level memos."""
-    from scenarios import policies
+    from ppbr import policies
 
     clear_caches()
     policies._levels.cache_clear()

@@ -20,12 +20,14 @@ from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS
 from ppbr.report import analysis_report
-from scenarios.commands.posterior import (
-    make_game,
+from scenarios.commands.parsing import (
+    CliError,
     parse_beta,
+    parse_gamma,
     parse_prior,
-    parse_unit_interval,
+    split_names,
 )
+from scenarios.commands.posterior import make_game
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -62,25 +64,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-def _cli_error(message: str) -> Exception:
-    from scenarios.cli import CliError
-
-    return CliError(message)
-
-
-def parse_gamma(text: str) -> float:
-    """γ in [0, 1] from the command line."""
-    return parse_unit_interval(text, "--gamma")
-
-
-def split_names(text: str, flag: str) -> list[str]:
-    """A comma-separated list of names (at least one, none empty)."""
-    names = [n.strip() for n in text.split(",")]
-    if not names or any(not n for n in names):
-        raise _cli_error(f"{flag} must be a comma-separated list of names, got {text!r}")
-    return names
-
-
 def prior_list(first: float, n: int) -> list[float]:
     """b(first goal) = P, the other n − 1 goals share 1 − P equally."""
     return [first] + [(1.0 - first) / (n - 1)] * (n - 1)
@@ -89,12 +72,12 @@ def prior_list(first: float, n: int) -> list[float]:
 def block_game(goals: list[str], state_text: str, first: float, gamma: float) -> AssistanceGame:
     """The block-world game at a named or listed state (CliError for bad values)."""
     if len(goals) < 2:
-        raise _cli_error(f"--goals needs at least two goals, got {goals}")
+        raise CliError(f"--goals needs at least two goals, got {goals}")
     try:
         state = parse_state(state_text)
         return build_game(goals, state, prior_list(first, len(goals)), gamma)
     except (BlocksError, PPBRError) as exc:
-        raise _cli_error(str(exc)) from exc
+        raise CliError(str(exc)) from exc
 
 
 def separability(
@@ -112,7 +95,7 @@ def all_pairs(
 ) -> dict[str, Any]:
     """Every pair of buildable goals of `size` at every 2-block state."""
     if not 3 <= size <= 6:
-        raise _cli_error(f"--size must be between 3 and 6 (two blocks placed first), got {size}")
+        raise CliError(f"--size must be between 3 and 6 (two blocks placed first), got {size}")
     names = library(size)
     rows = []
     for a, b in itertools.combinations(names, 2):
@@ -147,14 +130,14 @@ def _state_name(state: tuple) -> str:
 def analysis(args: argparse.Namespace) -> dict[str, Any]:
     """The command's JSON object."""
     if args.convention not in CONVENTIONS:
-        raise _cli_error(f"unknown convention {args.convention!r}; choose from {CONVENTIONS}")
+        raise CliError(f"unknown convention {args.convention!r}; choose from {CONVENTIONS}")
     beta_h = parse_beta(args.beta_h, "--beta-h")
     beta_r = parse_beta(args.beta_r, "--beta-r")
     first = parse_prior(args.prior)
     gamma = parse_gamma(args.gamma)
     chosen = sum(x for x in (args.game is not None, args.goals is not None, args.all_pairs))
     if chosen > 1:
-        raise _cli_error("choose one of --game, --goals and --all-pairs")
+        raise CliError("choose one of --game, --goals and --all-pairs")
     try:
         if args.all_pairs:
             return all_pairs(args.size, first, beta_h, beta_r, args.convention, gamma)
@@ -168,7 +151,7 @@ def analysis(args: argparse.Namespace) -> dict[str, Any]:
         game = make_game(args.game or "paper", first)
         return analysis_report(game, beta_r, beta_h, args.convention)
     except PPBRError as exc:
-        raise _cli_error(str(exc)) from exc
+        raise CliError(str(exc)) from exc
 
 
 def _run(args: argparse.Namespace) -> int:

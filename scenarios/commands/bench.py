@@ -6,6 +6,8 @@ import argparse
 import importlib
 import json
 
+from scenarios.commands.parsing import CliError
+
 SUITES: dict[str, str] = {
     "core": "Algorithm 1 against solving the oracle values of the same game",
     "blocks": "the n = 4 all-pairs analysis and a 1,000-episode symbolic sweep",
@@ -32,8 +34,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenarios.cli import CliError
-
     names = args.suites or ["core", "blocks"]
     unknown = [n for n in names if n not in SUITES]
     if unknown:

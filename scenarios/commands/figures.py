@@ -13,6 +13,7 @@ import numpy as np
 
 from ppbr.levels import CONVENTIONS, r1_posterior, r3_posterior
 from ppbr.paper_game import paper_game
+from scenarios.commands.parsing import CliError
 
 SIDE, T = 0, 0  # the observed action and the goal whose posterior the figures show
 FIG1_BETA_H: tuple[float, ...] = (1.0, 10.0, 100.0, 1e3, 1e4)
@@ -226,8 +227,6 @@ def write_figures(out: Path, resolution: int, convention: str) -> list[Path]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenarios.cli import CliError
-
     if args.convention not in CONVENTIONS:
         raise CliError(
             f"unknown convention {args.convention!r}; choose from {', '.join(CONVENTIONS)}"

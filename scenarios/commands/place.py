@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.commands.parsing import CliError
+
 Cell = tuple[int, int, int]
 FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
 MAX_HEIGHT = 3  # blocks per column
@@ -70,8 +72,6 @@ class Tally:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenarios.cli import CliError
-
     if args.trials < 1:
         raise CliError(f"--trials must be at least 1, got {args.trials}")
     if args.start < 0:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS, off_model, r1_posterior, r3_policy, r3_posterior
 from ppbr.paper_game import paper_game
 from ppbr.report import beta_json
+from scenarios.commands.parsing import CliError, parse_beta, parse_prior
 
 GAMES: tuple[str, ...] = ("paper",)
 
@@ -39,41 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-def parse_beta(text: str, flag: str) -> float:
-    """A β from the command line: a number ≥ 0 or 'inf'."""
-    from scenarios.cli import CliError
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise CliError(f"{flag} must be a number >= 0 or 'inf', got {text!r}") from None
-    if math.isnan(value) or value < 0:
-        raise CliError(f"{flag} must be a number >= 0 or 'inf', got {text!r}")
-    return value
-
-
-def parse_unit_interval(text: str, option: str, noun: str = "a number") -> float:
-    """A number in [0, 1] from the command line (NaN fails the range check)."""
-    from scenarios.cli import CliError
-
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not 0.0 <= value <= 1.0:
-        raise CliError(f"{option} must be {noun} in [0, 1], got {text!r}")
-    return value
-
-
-def parse_prior(text: str) -> float:
-    """A prior probability in [0, 1] from the command line."""
-    return parse_unit_interval(text, "--prior", "a probability")
-
-
 def make_game(name: str, prior: float) -> AssistanceGame:
     """A named game at a prior."""
-    from scenarios.cli import CliError
-
     if name not in GAMES:
         raise CliError(f"unknown game {name!r}; choose from {', '.join(GAMES)}")
     return paper_game(prior)
@@ -81,8 +48,6 @@ def make_game(name: str, prior: float) -> AssistanceGame:
 
 def posterior_result(args: argparse.Namespace) -> dict[str, object]:
     """The command's JSON object."""
-    from scenarios.cli import CliError
-
     if args.convention not in CONVENTIONS:
         raise CliError(
             f"unknown convention {args.convention!r}; choose from {', '.join(CONVENTIONS)}"

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 
+from scenarios.commands.parsing import CliError
+
 # Rendering is offscreen; mujoco reads MUJOCO_GL when first imported, so set it now.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -64,8 +66,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _robots(args: argparse.Namespace, default: tuple[str, ...]) -> tuple[str, ...]:
-    from scenarios.cli import CliError
-
     if not args.robot:
         return default
     robots = tuple(r.strip() for item in args.robot for r in item.split(",") if r.strip())
@@ -112,7 +112,6 @@ class ProgressBar:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenarios.cli import CliError
     from scenarios.scenario import ScenarioError, load
 
     if args.seed is not None and args.seed < 0:
@@ -147,7 +146,7 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps({"scenario": base.name, "runs": results}, indent=2))
     else:
         print(side_by_side(base.name, results))
-    return 0 if all(r["status"] in ("ok", "abstained") for r in results) else 1
+    return 0 if all(r["status"] == "ok" for r in results) else 1
 
 
 @dataclass(frozen=True)

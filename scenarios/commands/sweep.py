@@ -9,26 +9,15 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
-from dataclasses import dataclass, field
+import sys
 from pathlib import Path
 from typing import Any
 
-from ppbr.blocks import BlocksError, goal_set
-from ppbr.blocks.library import parse_state
+from ppbr.blocks import BlocksError
 from ppbr.errors import PPBRError
 from ppbr.policies import HUMANS, ROBOTS, PolicyError
-from scenarios.commands.analyze import _cli_error, parse_gamma, split_names
-from scenarios.commands.posterior import parse_beta
-
-DEFAULT_PRIORS = (
-    "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
-)
-# A physical episode costs seconds, a symbolic one microseconds: smaller default grids there.
-DEFAULTS = {
-    "symbolic": {"priors": DEFAULT_PRIORS, "humans": "h2,h0", "episodes": 20, "workers": 1},
-    "physical": {"priors": "0.2,0.5,0.8", "humans": "h2", "episodes": 1, "workers": 2},
-}
+from scenarios.commands.parsing import CliError
+from scenarios.sweep_spec import SweepSpec, parse_spec
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -91,93 +80,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=_run)
 
 
-@dataclass(frozen=True)
-class SweepSpec:
-    """The validated sweep options (also usable by the physical sweep)."""
-
-    goal_sets: tuple[tuple[str, ...], ...]
-    true_goals: tuple[str, ...] | None
-    priors: tuple[float, ...]
-    humans: tuple[str, ...]
-    robots: tuple[str, ...]
-    episodes: int
-    seed: int
-    workers: int
-    start: tuple
-    model: dict[str, Any]  # both players: beta_h, beta_r, convention, gamma
-    robot_options: dict[str, Any] = field(default_factory=dict)  # the robot alone: prefer
-
-
-def parse_spec(args: argparse.Namespace) -> SweepSpec:
-    """Validate the namespace (CliError naming the first bad value)."""
-    mode = "physical" if getattr(args, "physical", False) else "symbolic"
-    for name, value in DEFAULTS[mode].items():
-        if getattr(args, name, None) is None:
-            setattr(args, name, value)
-    try:
-        sets = tuple(goal_set(split_names(t, "--goals"))[0] for t in args.goals.split(";"))
-        start = parse_state(args.state)
-    except (BlocksError, PPBRError) as exc:
-        raise _cli_error(str(exc)) from exc
-    for names in sets:
-        if len(names) < 2:
-            raise _cli_error(f"--goals: a goal set needs at least two goals, got {list(names)}")
-        if len(start) >= len(goal_set(names)[1][0]):
-            raise _cli_error(f"--state {args.state!r} is already as large as the goals")
-    truths = (
-        None if args.true_goals is None else tuple(split_names(args.true_goals, "--true-goals"))
-    )
-    for t in truths or ():
-        if not any(t in s for s in sets):
-            raise _cli_error(f"--true-goals: {t!r} is in no goal set")
-    priors = []
-    for text in split_names(args.priors, "--priors"):
-        try:
-            p = float(text)
-        except ValueError:
-            raise _cli_error(f"--priors: {text!r} is not a number") from None
-        if not 0.0 <= p <= 1.0 or math.isnan(p):
-            raise _cli_error(f"--priors: {text!r} is not a probability in [0, 1]")
-        priors.append(p)
-    humans = tuple(split_names(args.humans, "--humans"))
-    robots = tuple(split_names(args.robots, "--robots"))
-    for h in humans:
-        if h not in HUMANS:
-            raise _cli_error(f"--humans: unknown human model {h!r}; choose from {HUMANS}")
-        if h == "scripted":
-            raise _cli_error("--humans: 'scripted' needs a script; sweep h2, h0 or noisy")
-    for r in robots:
-        if r not in ROBOTS:
-            raise _cli_error(f"--robots: unknown robot model {r!r}; choose from {ROBOTS}")
-    if args.episodes < 1:
-        raise _cli_error(f"--episodes must be at least 1, got {args.episodes}")
-    if args.workers < 1:
-        raise _cli_error(f"--workers must be at least 1, got {args.workers}")
-    if args.convention not in ("paper", "consistent"):
-        raise _cli_error(f"--convention must be 'paper' or 'consistent', got {args.convention!r}")
-    model = {
-        "beta_h": parse_beta(args.beta_h, "--beta-h"),
-        "beta_r": parse_beta(args.beta_r, "--beta-r"),
-        "convention": args.convention,
-        "gamma": parse_gamma(args.gamma),
-    }
-    text = args.robot_prefer
-    prefer = tuple(split_names(text, "--robot-prefer")) if text.strip() else ()
-    return SweepSpec(
-        sets,
-        truths,
-        tuple(priors),
-        humans,
-        robots,
-        args.episodes,
-        args.seed,
-        args.workers,
-        start,
-        model,
-        {"prefer": prefer},
-    )
-
-
 def symbolic_sweep(spec: SweepSpec) -> dict[str, Any]:
     """Rows of success rates and the cross-play table (mean over priors and true goals)."""
     from scenarios.symbolic import cells, sweep
@@ -197,7 +99,7 @@ def symbolic_sweep(spec: SweepSpec) -> dict[str, Any]:
     try:
         rows = sweep(cell_list, spec.workers)
     except (PolicyError, BlocksError, PPBRError) as exc:
-        raise _cli_error(str(exc)) from exc
+        raise CliError(str(exc)) from exc
     return {"rows": rows, "cross_play": cross_play(rows)}
 
 
@@ -213,9 +115,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.physical:
         from scenarios import physical_sweep  # imports mujoco: only when asked for
 
-        result = physical_sweep.run(args)
+        result = physical_sweep.run(parse_spec(args), args)
         if args.json:
             print(json.dumps(result, indent=2))
+        if result["episodes"] and not result["agreement"]["compared"]:
+            print(f"ppbr-sim sweep: every one of the {result['episodes']} physical episodes "
+                  "faulted; nothing to compare", file=sys.stderr)
+            return 1
         return 0
     spec = parse_spec(args)
     result = symbolic_sweep(spec)

@@ -1,0 +1,64 @@
+"""The command line's shared parsers and its one error type (exit 2, one line on stderr)."""
+
+from __future__ import annotations
+
+import math
+
+ECHO_LIMIT = 100
+"""Characters of a bad value echoed in an error message; longer input is cut."""
+
+
+class CliError(Exception):
+    """A user error: printed as one line on stderr, exit status 2."""
+
+
+def shown(text: object) -> str:
+    """A value as an error message quotes it: repr, cut to `ECHO_LIMIT` characters."""
+    quoted = repr(text)
+    return quoted if len(quoted) <= ECHO_LIMIT else quoted[: ECHO_LIMIT - 3] + "..."
+
+
+def parse_beta(text: str, flag: str) -> float:
+    """A β from the command line: a number ≥ 0 or 'inf'."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise CliError(f"{flag} must be a number >= 0 or 'inf', got {shown(text)}") from None
+    if math.isnan(value) or value < 0:
+        raise CliError(f"{flag} must be a number >= 0 or 'inf', got {shown(text)}")
+    return value
+
+
+def parse_unit_interval(text: str, option: str, noun: str = "a number") -> float:
+    """A number in [0, 1] from the command line (NaN fails the range check)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 1.0:
+        raise CliError(f"{option} must be {noun} in [0, 1], got {shown(text)}")
+    return value
+
+
+def parse_prior(text: str) -> float:
+    """A prior probability in [0, 1] from the command line."""
+    return parse_unit_interval(text, "--prior", "a probability")
+
+
+def parse_gamma(text: str) -> float:
+    """γ in [0, 1] from the command line."""
+    return parse_unit_interval(text, "--gamma")
+
+
+def split_names(text: str, flag: str) -> list[str]:
+    """A comma-separated list of names (at least one, none empty)."""
+    names = [n.strip() for n in text.split(",")]
+    if not names or any(not n for n in names):
+        raise CliError(f"{flag} must be a comma-separated list of names, got {shown(text)}")
+    return names
+
+
+def check_count(value: int | None, flag: str, least: int) -> None:
+    """An integer option that must be at least `least` (None: not given)."""
+    if value is not None and value < least:
+        raise CliError(f"{flag} must be at least {least}, got {value}")

@@ -1,0 +1,110 @@
+"""The validated options of a sweep, shared by the symbolic and the physical sweep."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ppbr.blocks import BlocksError, goal_set
+from ppbr.blocks.library import parse_state
+from ppbr.errors import PPBRError
+from ppbr.policies import HUMANS, ROBOTS
+from scenarios.commands.parsing import CliError, parse_beta, parse_gamma, split_names
+
+DEFAULT_PRIORS = (
+    "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
+)
+# A physical episode costs seconds, a symbolic one microseconds: smaller default grids there.
+DEFAULTS = {
+    "symbolic": {"priors": DEFAULT_PRIORS, "humans": "h2,h0", "episodes": 20, "workers": 1},
+    "physical": {"priors": "0.2,0.5,0.8", "humans": "h2", "episodes": 1, "workers": 2},
+}
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """The validated sweep options (also usable by the physical sweep)."""
+
+    goal_sets: tuple[tuple[str, ...], ...]
+    true_goals: tuple[str, ...] | None
+    priors: tuple[float, ...]
+    humans: tuple[str, ...]
+    robots: tuple[str, ...]
+    episodes: int
+    seed: int
+    workers: int
+    start: tuple
+    model: dict[str, Any]  # both players: beta_h, beta_r, convention, gamma
+    robot_options: dict[str, Any] = field(default_factory=dict)  # the robot alone: prefer
+
+
+def parse_spec(args: argparse.Namespace) -> SweepSpec:
+    """Validate the namespace (CliError naming the first bad value)."""
+    mode = "physical" if getattr(args, "physical", False) else "symbolic"
+    for name, value in DEFAULTS[mode].items():
+        if getattr(args, name, None) is None:
+            setattr(args, name, value)
+    try:
+        sets = tuple(goal_set(split_names(t, "--goals"))[0] for t in args.goals.split(";"))
+        start = parse_state(args.state)
+    except (BlocksError, PPBRError) as exc:
+        raise CliError(str(exc)) from exc
+    for names in sets:
+        if len(names) < 2:
+            raise CliError(f"--goals: a goal set needs at least two goals, got {list(names)}")
+        if len(start) >= len(goal_set(names)[1][0]):
+            raise CliError(f"--state {args.state!r} is already as large as the goals")
+    truths = (
+        None if args.true_goals is None else tuple(split_names(args.true_goals, "--true-goals"))
+    )
+    for t in truths or ():
+        if not any(t in s for s in sets):
+            raise CliError(f"--true-goals: {t!r} is in no goal set")
+    priors = []
+    for text in split_names(args.priors, "--priors"):
+        try:
+            p = float(text)
+        except ValueError:
+            raise CliError(f"--priors: {text!r} is not a number") from None
+        if not 0.0 <= p <= 1.0 or math.isnan(p):
+            raise CliError(f"--priors: {text!r} is not a probability in [0, 1]")
+        priors.append(p)
+    humans = tuple(split_names(args.humans, "--humans"))
+    robots = tuple(split_names(args.robots, "--robots"))
+    for h in humans:
+        if h not in HUMANS:
+            raise CliError(f"--humans: unknown human model {h!r}; choose from {HUMANS}")
+        if h == "scripted":
+            raise CliError("--humans: 'scripted' needs a script; sweep h2, h0 or noisy")
+    for r in robots:
+        if r not in ROBOTS:
+            raise CliError(f"--robots: unknown robot model {r!r}; choose from {ROBOTS}")
+    if args.episodes < 1:
+        raise CliError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.workers < 1:
+        raise CliError(f"--workers must be at least 1, got {args.workers}")
+    if args.convention not in ("paper", "consistent"):
+        raise CliError(f"--convention must be 'paper' or 'consistent', got {args.convention!r}")
+    model = {
+        "beta_h": parse_beta(args.beta_h, "--beta-h"),
+        "beta_r": parse_beta(args.beta_r, "--beta-r"),
+        "convention": args.convention,
+        "gamma": parse_gamma(args.gamma),
+    }
+    text = args.robot_prefer
+    prefer = tuple(split_names(text, "--robot-prefer")) if text.strip() else ()
+    return SweepSpec(
+        sets,
+        truths,
+        tuple(priors),
+        humans,
+        robots,
+        args.episodes,
+        args.seed,
+        args.workers,
+        start,
+        model,
+        {"prefer": prefer},
+    )

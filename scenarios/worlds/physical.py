@@ -1,0 +1,142 @@
+"""The physical world: the human's hand and the robot's arm place cubes in MuJoCo, and the
+perception shim (SPEC §3) reads the structure back.
+
+A quotient action becomes a target cell in the anchor's lattice frame
+(`ppbr.blocks.realizing_cells`), chosen nearest the workspace centre among the cells the actor
+can place.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ppbr.blocks import Action, Canonical, Cell, realizing_cells
+from scenarios.errors import NotOnePlacement
+from scenarios.worlds.base import Perceived, PlacementPlan, TickFn, WorldInfo
+
+SETTLE_BEFORE_PERCEIVING_S = 2.0
+"""Longest wait for the blocks to rest before perception reads them (placements settle in
+well under a second; a block still moving after this is reported as `moving`)."""
+TIE_ROUNDING_M = 1e-3
+"""Cell distances to the workspace centre are compared rounded to 1 mm, so that perception
+noise in the lattice frame never breaks a tie between symmetric cells."""
+
+
+def choose_cell(frame: Any, structure: frozenset[Cell], successor: Canonical) -> Cell:
+    """The cell that realises a quotient action: inside the structure bounds, nearest the
+    workspace centre (ties by the cell itself)."""
+    from sim.layout import STRUCTURE_BOUNDS, WORKSPACE
+
+    cells = realizing_cells(structure, successor)
+    if not cells:
+        raise NotOnePlacement(f"{list(successor)} is not one placement from {sorted(structure)}")
+    centre = np.array([np.mean(WORKSPACE.x), np.mean(WORKSPACE.y)])
+    inside = [c for c in cells if STRUCTURE_BOUNDS.contains(frame.cell_to_world(c)[0])]
+    digits = round(-math.log10(TIE_ROUNDING_M))
+
+    def distance(cell: Cell) -> tuple[float, Cell]:
+        xy = frame.cell_to_world(cell)[0][:2]
+        return round(float(np.linalg.norm(xy - centre)), digits), cell
+
+    return min(inside or cells, key=distance)
+
+
+def mujoco_warnings(physics: Any) -> dict[str, int]:
+    """Non-zero MuJoCo warning counters of a world's data, by warning name."""
+    import mujoco
+
+    counts = {
+        name.removeprefix("mjWARN_").lower(): int(physics.data.warning[int(value)].number)
+        for name, value in mujoco.mjtWarning.__members__.items()
+        if name != "mjNWARNING"
+    }
+    return {k: v for k, v in counts.items() if v}
+
+
+class PhysicalWorld:
+    """One MuJoCo scene, its hand, the arm's planner and perception, for one episode."""
+
+    kind = "physical"
+
+    def __init__(self, seed: int, anchor_xy: tuple[float, float], anchor_yaw: float) -> None:
+        self.seed = seed
+        self.anchor_xy = np.array(anchor_xy, dtype=float)
+        self.anchor_yaw = float(anchor_yaw)
+        self.physics: Any = None
+        self.frame: Any = None
+        self.structure: frozenset[Cell] = frozenset()
+        self._hand: Any = None
+        self._planner: Any = None
+        self._target: np.ndarray | None = None
+
+    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None) -> WorldInfo:
+        from planner.pick_place import PickPlace
+        from sim.hand import Hand
+        from sim.world import World
+
+        if start:
+            raise ValueError("the physical world starts from the empty table")
+        self.physics = World.load()
+        self.physics.reset(self.seed)
+        if on_tick is not None and tick_hz:
+            every = max(1, round(1.0 / (tick_hz * self.physics.timestep)))
+            self.physics.add_listener(on_tick, every)
+        self._hand = Hand(self.physics)
+        self._planner = PickPlace()
+        anchor = (float(self.anchor_xy[0]), float(self.anchor_xy[1]), self.anchor_yaw)
+        return WorldInfo(self.kind, physics=self.physics, seed=self.seed, anchor=anchor)
+
+    def _first_frame(self) -> Any:
+        from sim.layout import BLOCK_EDGE
+        from sim.perception import LatticeFrame
+
+        return LatticeFrame.on_table(*self.anchor_xy, self.anchor_yaw, BLOCK_EDGE)
+
+    def plan(self, actor: str, action: Action, state: Canonical) -> PlacementPlan:
+        if not self.structure:
+            cell: Cell = (0, 0, 0)
+        else:
+            cell = choose_cell(self.frame, self.structure, action.successor)
+        return PlacementPlan(actor, action, self.physics.next_block(actor), cell)
+
+    def execute(self, plan: PlacementPlan) -> float | None:
+        assert plan.block is not None and plan.cell is not None
+        frame = self.frame or self._first_frame()
+        pos, yaw = frame.cell_to_world(plan.cell)
+        if plan.actor == "human":
+            self._hand.place(plan.block, pos, yaw)
+        else:
+            self._planner.place_block(self.physics, plan.block, pos, yaw)
+        return float(np.linalg.norm(self.physics.block_pose(plan.block)[0] - pos) * 1000.0)
+
+    def perceive(self) -> Perceived:
+        from sim.perception import perceive
+
+        self.physics.settle(SETTLE_BEFORE_PERCEIVING_S)
+        if self.frame is None:
+            seen = perceive(self.physics, None, near=self.anchor_xy)
+        else:
+            seen = perceive(self.physics, self.frame)
+        if seen.faults:
+            return Perceived(None, tuple(sorted(seen.faults.items())))
+        self.frame = seen.frame
+        self.structure = seen.structure
+        return Perceived(seen.state)
+
+    def sim_time(self) -> float | None:
+        return None if self.physics is None else self.physics.time
+
+    def end(self) -> WorldInfo:
+        return WorldInfo(
+            self.kind,
+            extra={
+                "seed": self.seed,
+                "anchor": {"x": float(self.anchor_xy[0]), "y": float(self.anchor_xy[1]),
+                           "yaw_deg": math.degrees(self.anchor_yaw)},
+                "robot_placer": "planner",
+                "mujoco_warnings": mujoco_warnings(self.physics) if self.physics else {},
+            },
+        )
