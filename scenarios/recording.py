@@ -349,6 +349,6 @@ class Recorder:
         if exc_type is not None:
             try:
                 self.log_event(f"episode stopped: {exc_type.__name__}: {exc}", level="ERROR")
-            except Exception:  # noqa: BLE001 - closing the file matters more than this line
+            except Exception:
                 pass
         self.close()

@@ -8,17 +8,14 @@ frame carries a panel with the robot's belief over the goals and the last action
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from types import TracebackType
+from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from collections.abc import Mapping, Sequence  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
-from functools import lru_cache  # noqa: E402
-from pathlib import Path  # noqa: E402
-from types import TracebackType  # noqa: E402
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
+import numpy as np
 
 WIDTH, HEIGHT, FPS = 640, 480, 30
 PANEL_WIDTH, BAR_WIDTH = 300, 160
@@ -63,7 +60,7 @@ class Camera:
             )
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
-        except Exception as exc:  # noqa: BLE001 - GL backends raise many types
+        except Exception as exc:
             raise VideoError(
                 f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL')}; set "
                 f"MUJOCO_GL=egl before mujoco is first imported): {exc}"

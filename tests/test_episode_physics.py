@@ -2,22 +2,18 @@
 
 from __future__ import annotations
 
-import os
+import json
+from collections import defaultdict
+from dataclasses import replace
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import numpy as np
+import pytest
+import rerun as rr
 
-import json  # noqa: E402
-from collections import defaultdict  # noqa: E402
-from dataclasses import replace  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-import rerun as rr  # noqa: E402
-
-from scenarios import episode, scenario, symbolic  # noqa: E402
-from scenarios.records import EpisodeResult  # noqa: E402
-from scenarios.scenario import Scenario  # noqa: E402
+from scenarios import episode, scenario, symbolic
+from scenarios.records import EpisodeResult
+from scenarios.scenario import Scenario
 
 
 def _symbolic(s: Scenario) -> EpisodeResult:
@@ -114,7 +110,6 @@ def test_planner_failure_leaves_readable_records(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from planner.errors import GraspLost
-
     from planner.pick_place import PickPlace
 
     monkeypatch.setattr(PickPlace, "place_block", _failing_place_block(GraspLost("slip")))

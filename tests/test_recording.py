@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-import os
+from collections import defaultdict
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
+import pytest
+import rerun as rr
 
-from collections import defaultdict  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-import rerun as rr  # noqa: E402
-
-from scenarios import recording  # noqa: E402
+from scenarios import recording
 
 TINY = """
 <mujoco>

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import os
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+import pytest
 
-from pathlib import Path  # noqa: E402
-
-import imageio.v2 as imageio  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from scenarios import video  # noqa: E402
+from scenarios import video
 
 TINY = """
 <mujoco>

@@ -7,14 +7,10 @@ measured in the same run. With `--repeat N` each variant runs N times and the mi
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import argparse
+import tempfile
+from pathlib import Path
+from typing import Any
 
 VARIANTS: tuple[tuple[str, bool, bool], ...] = (
     ("bare", False, False),

@@ -7,22 +7,18 @@ side by side.
 
 from __future__ import annotations
 
+import argparse
+import json
+import multiprocessing
 import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
 
 from scenarios.commands.parsing import CliError
-
-# Rendering is offscreen; mujoco reads MUJOCO_GL when first imported, so set it now.
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import multiprocessing  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any, TextIO  # noqa: E402
 
 ROBOT_CHOICES = ("ppbr", "ioc", "oracle", "prior-only")
 
