@@ -67,7 +67,45 @@ def test_corrigibility_in_physics(robot: str, built: str) -> None:
     for step in result.steps:
         if step.placement_error_mm is not None:
             assert step.placement_error_mm < 0.2 * 50.0  # within the perception tolerance
-    _assert_agrees(result, _symbolic(s))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["corrigibility", "literal-human", "four-goals"])
+@pytest.mark.parametrize("robot", ["ioc", "ppbr"])
+def test_same_loop_same_sequence_in_both_worlds(name: str, robot: str) -> None:
+    s = scenario.load(name).with_overrides(robot=robot)
+    physical, sym = episode.run_episode(s), _symbolic(s)
+    assert physical.status == sym.status == "ok", physical.error
+    assert _sequence(physical) == _sequence(sym)
+    _assert_agrees(physical, sym)
+    assert all(st.placement_error_mm is not None and st.placement_error_mm < 2.0
+               for st in physical.steps), [st.placement_error_mm for st in physical.steps]
+
+
+@pytest.mark.slow
+def test_a_human_block_perceived_as_another_action_is_answered_as_perceived(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The pedagogic human means `side` at PartialUp; its hand puts the block on top instead.
+    from ppbr.blocks import action_by_label
+    from scenarios.worlds.physical import PhysicalWorld
+
+    real_plan = PhysicalWorld.plan
+
+    def plan(self, actor, action, state):
+        if actor == "human" and action.label == "side":
+            slipped = real_plan(self, actor, action_by_label(state, "up"), state)
+            return replace(slipped, action=action)
+        return real_plan(self, actor, action, state)
+
+    monkeypatch.setattr(PhysicalWorld, "plan", plan)
+    s = scenario.load("corrigibility").with_overrides(robot="ppbr")
+    result = episode.run_episode(s)
+    signal, reply = result.steps[2], result.steps[3]
+    assert (signal.intended_action, signal.action, signal.decision) == ("side", "up", "place")
+    assert reply.r3_posterior == pytest.approx({"T": 0.0, "L": 1.0})
+    assert result.built_goal == "L" and not result.success
+    assert not result.perceived_matches_intended
 
 
 @pytest.mark.slow
@@ -219,6 +257,26 @@ def test_physical_sweep_through_the_cli(capsys: pytest.CaptureFixture) -> None:
     assert (row["completed"], row["faults"], row["success_rate"]) == (1, 0, 1.0)
     assert result["agreement"] == {"compared": 1, "agree": 1}
     assert main([*argv[:-1], "--state", "up"]) == 2  # physics starts from the empty table
+
+
+@pytest.mark.slow
+def test_a_physical_sweep_whose_every_episode_faults_says_so(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    from planner.errors import GraspLost
+    from planner.pick_place import PickPlace
+    from scenarios.cli import main
+
+    monkeypatch.setattr(PickPlace, "place_block", _failing_place_block(GraspLost("slip")))
+    argv = ["sweep", "--physical", "--priors", "0.2", "--robots", "ioc,ppbr", "--true-goals",
+            "T", "--workers", "1", "--json"]
+    assert main(argv) == 1
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
+    assert result["faults"] == {"GraspLost": 2}
+    assert result["agreement"] == {"compared": 0, "agree": 0}
+    assert [row["faults"] for row in result["rows"]] == [1, 1]
+    assert "every one of the 2 physical episodes faulted" in captured.err
 
 
 @pytest.mark.slow
