@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
+from scenarios.events import Observer
 from scenarios.loop import play
 from scenarios.observers import ProgressFn, ProgressObserver, RecordingObserver, VideoObserver
 from scenarios.records import EpisodeResult, EpisodeSetup
 from scenarios.scenario import Scenario
+from scenarios.worlds.physical import PhysicalWorld
 
 
 def setup_of(scenario: Scenario) -> EpisodeSetup:
@@ -32,10 +33,8 @@ def setup_of(scenario: Scenario) -> EpisodeSetup:
     )
 
 
-def physical_world(scenario: Scenario) -> Any:
+def physical_world(scenario: Scenario) -> PhysicalWorld:
     """The scenario's physical world: its seed and its anchor."""
-    from scenarios.worlds.physical import PhysicalWorld
-
     anchor = scenario.anchor_pose()
     return PhysicalWorld(scenario.seed, (anchor.x, anchor.y), math.radians(anchor.yaw_deg))
 
@@ -49,7 +48,7 @@ def run_episode(
     policy_seed: int | tuple[int, ...] | None = None,
 ) -> EpisodeResult:
     """Play one scenario in physics, with the outputs asked for (never raises for faults)."""
-    observers: list[Any] = []
+    observers: list[Observer] = []
     video = VideoObserver(video_path) if video_path is not None else None
     if video is not None:
         observers.append(video)  # first: the recorder reuses its frames

@@ -155,8 +155,7 @@ def play(
 
 
 def _tick_hz(bus: Bus) -> float | None:
-    rates = [getattr(o, "tick_hz", None) for o in bus.observers]
-    rates = [r for r in rates if r]
+    rates = [float(r) for r in (getattr(o, "tick_hz", None) for o in bus.observers) if r]
     return max(rates) if rates else None
 
 

@@ -9,13 +9,20 @@ can place.
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ppbr.blocks import Action, Canonical, Cell, realizing_cells
 from scenarios.errors import NotOnePlacement
 from scenarios.worlds.base import Perceived, PlacementPlan, TickFn, WorldInfo
+
+if TYPE_CHECKING:  # the annotations only: mujoco loads when an episode begins
+    from planner.pick_place import PickPlace
+    from sim.hand import Hand
+    from sim.perception import LatticeFrame
+    from sim.world import Owner, World
 
 SETTLE_BEFORE_PERCEIVING_S = 2.0
 """Longest wait for the blocks to rest before perception reads them (placements settle in
@@ -25,7 +32,7 @@ TIE_ROUNDING_M = 1e-3
 noise in the lattice frame never breaks a tie between symmetric cells."""
 
 
-def choose_cell(frame: Any, structure: frozenset[Cell], successor: Canonical) -> Cell:
+def choose_cell(frame: LatticeFrame, structure: frozenset[Cell], successor: Canonical) -> Cell:
     """The cell that realises a quotient action: inside the structure bounds, nearest the
     workspace centre (ties by the cell itself)."""
     from sim.layout import STRUCTURE_BOUNDS, WORKSPACE
@@ -44,7 +51,7 @@ def choose_cell(frame: Any, structure: frozenset[Cell], successor: Canonical) ->
     return min(inside or cells, key=distance)
 
 
-def mujoco_warnings(physics: Any) -> dict[str, int]:
+def mujoco_warnings(physics: World) -> dict[str, int]:
     """Non-zero MuJoCo warning counters of a world's data, by warning name."""
     import mujoco
 
@@ -56,6 +63,15 @@ def mujoco_warnings(physics: Any) -> dict[str, int]:
     return {k: v for k, v in counts.items() if v}
 
 
+@dataclass(frozen=True)
+class _Scene:
+    """The physics of one episode: the world, the human's hand, the arm's planner."""
+
+    physics: World
+    hand: Hand
+    planner: PickPlace
+
+
 class PhysicalWorld:
     """One MuJoCo scene, its hand, the arm's planner and perception, for one episode."""
 
@@ -63,14 +79,17 @@ class PhysicalWorld:
 
     def __init__(self, seed: int, anchor_xy: tuple[float, float], anchor_yaw: float) -> None:
         self.seed = seed
-        self.anchor_xy = np.array(anchor_xy, dtype=float)
+        self.anchor_xy = (float(anchor_xy[0]), float(anchor_xy[1]))
         self.anchor_yaw = float(anchor_yaw)
-        self.physics: Any = None
-        self.frame: Any = None
+        self.frame: LatticeFrame | None = None
         self.structure: frozenset[Cell] = frozenset()
-        self._hand: Any = None
-        self._planner: Any = None
-        self._target: np.ndarray | None = None
+        self._scene: _Scene | None = None
+
+    @property
+    def scene(self) -> _Scene:
+        if self._scene is None:
+            raise RuntimeError("the physical world has not begun an episode")
+        return self._scene
 
     def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None) -> WorldInfo:
         from planner.pick_place import PickPlace
@@ -79,47 +98,49 @@ class PhysicalWorld:
 
         if start:
             raise ValueError("the physical world starts from the empty table")
-        self.physics = World.load()
-        self.physics.reset(self.seed)
+        physics = World.load()
+        physics.reset(self.seed)
         if on_tick is not None and tick_hz:
-            every = max(1, round(1.0 / (tick_hz * self.physics.timestep)))
-            self.physics.add_listener(on_tick, every)
-        self._hand = Hand(self.physics)
-        self._planner = PickPlace()
-        anchor = (float(self.anchor_xy[0]), float(self.anchor_xy[1]), self.anchor_yaw)
-        return WorldInfo(self.kind, physics=self.physics, seed=self.seed, anchor=anchor)
+            every = max(1, round(1.0 / (tick_hz * physics.timestep)))
+            physics.add_listener(on_tick, every)
+        self._scene = _Scene(physics, Hand(physics), PickPlace())
+        anchor = (*self.anchor_xy, self.anchor_yaw)
+        return WorldInfo(self.kind, physics=physics, seed=self.seed, anchor=anchor)
 
-    def _first_frame(self) -> Any:
+    def _first_frame(self) -> LatticeFrame:
         from sim.layout import BLOCK_EDGE
         from sim.perception import LatticeFrame
 
         return LatticeFrame.on_table(*self.anchor_xy, self.anchor_yaw, BLOCK_EDGE)
 
     def plan(self, actor: str, action: Action, state: Canonical) -> PlacementPlan:
-        if not self.structure:
+        owner = _owner(actor)
+        if self.frame is None or not self.structure:
             cell: Cell = (0, 0, 0)
         else:
             cell = choose_cell(self.frame, self.structure, action.successor)
-        return PlacementPlan(actor, action, self.physics.next_block(actor), cell)
+        return PlacementPlan(actor, action, self.scene.physics.next_block(owner), cell)
 
     def execute(self, plan: PlacementPlan) -> float | None:
         assert plan.block is not None and plan.cell is not None
+        scene = self.scene
         frame = self.frame or self._first_frame()
         pos, yaw = frame.cell_to_world(plan.cell)
         if plan.actor == "human":
-            self._hand.place(plan.block, pos, yaw)
+            scene.hand.place(plan.block, pos, yaw)
         else:
-            self._planner.place_block(self.physics, plan.block, pos, yaw)
-        return float(np.linalg.norm(self.physics.block_pose(plan.block)[0] - pos) * 1000.0)
+            scene.planner.place_block(scene.physics, plan.block, pos, yaw)
+        return float(np.linalg.norm(scene.physics.block_pose(plan.block)[0] - pos) * 1000.0)
 
     def perceive(self) -> Perceived:
         from sim.perception import perceive
 
-        self.physics.settle(SETTLE_BEFORE_PERCEIVING_S)
+        physics = self.scene.physics
+        physics.settle(SETTLE_BEFORE_PERCEIVING_S)
         if self.frame is None:
-            seen = perceive(self.physics, None, near=self.anchor_xy)
+            seen = perceive(physics, None, near=np.array(self.anchor_xy))
         else:
-            seen = perceive(self.physics, self.frame)
+            seen = perceive(physics, self.frame)
         if seen.faults:
             return Perceived(None, tuple(sorted(seen.faults.items())))
         self.frame = seen.frame
@@ -127,16 +148,25 @@ class PhysicalWorld:
         return Perceived(seen.state)
 
     def sim_time(self) -> float | None:
-        return None if self.physics is None else self.physics.time
+        return None if self._scene is None else self._scene.physics.time
 
     def end(self) -> WorldInfo:
+        x, y = self.anchor_xy
+        warnings = mujoco_warnings(self._scene.physics) if self._scene else {}
         return WorldInfo(
             self.kind,
             extra={
                 "seed": self.seed,
-                "anchor": {"x": float(self.anchor_xy[0]), "y": float(self.anchor_xy[1]),
-                           "yaw_deg": math.degrees(self.anchor_yaw)},
+                "anchor": {"x": x, "y": y, "yaw_deg": math.degrees(self.anchor_yaw)},
                 "robot_placer": "planner",
-                "mujoco_warnings": mujoco_warnings(self.physics) if self.physics else {},
+                "mujoco_warnings": warnings,
             },
         )
+
+
+def _owner(actor: str) -> Owner:
+    if actor == "human":
+        return "human"
+    if actor == "robot":
+        return "robot"
+    raise ValueError(f"unknown actor {actor!r}")
