@@ -85,6 +85,10 @@ class ModelParams:
         object.__setattr__(self, "beta_h", check_beta(self.beta_h, "beta_h"))
         object.__setattr__(self, "beta_r", check_beta(self.beta_r, "beta_r"))
         levels.check_convention(self.convention)
+        gamma = float(self.gamma)
+        if not 0.0 <= gamma <= 1.0:
+            raise PolicyError(f"gamma must be in [0, 1], got {self.gamma!r}")
+        object.__setattr__(self, "gamma", gamma)
 
 
 @dataclass(frozen=True)
@@ -97,6 +101,9 @@ class RobotDecision:
     belief: dict[str, float]  # carried to the next turn
     off_model: bool
     reason: str
+    value: float | None = None
+    """E_belief[Q^O(s, a^H, a^R; θ)] of the executed action (of `none` once the goal size is
+    reached; None when the robot abstains)."""
 
 
 class Human(Protocol):
@@ -291,11 +298,13 @@ class LevelRobot:
         if off and self.abstain_off_model:
             return RobotDecision(None, r1, r3, self.belief, True, f"abstain: {why}")
         options = robot_actions(after, self.size)
-        if len(options) == 1 and options[0].label == NONE_LABEL:
-            return RobotDecision(None, r1, r3, self.belief, off, f"{why}; goal size reached")
         values = levels.expected_team_values(game, np.tile(posterior, (game.n_human, 1)))[h]
+        if len(options) == 1 and options[0].label == NONE_LABEL:
+            reason = f"{why}; goal size reached"
+            return RobotDecision(None, r1, r3, self.belief, off, reason, float(values[0]))
         choice = _tie_break(options, levels.softmax(values, math.inf), self.prefer, rng)
-        return RobotDecision(options[choice], r1, r3, self.belief, off, why)
+        value = float(values[choice])
+        return RobotDecision(options[choice], r1, r3, self.belief, off, why, value)
 
     def _posterior(
         self, game: AssistanceGame, table: dict[str, np.ndarray], h: int
