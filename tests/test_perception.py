@@ -6,12 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from ppbr.blocks import canonical
+from ppbr.blocks import Cell, canonical
 from sim.angles import fold_quarter, upright
 from sim.errors import PerceptionError
 from sim.hand import Hand
 from sim.layout import BLOCK_EDGE, TABLE_Z, WORKSPACE
-from sim.perception import LatticeFrame, anchor_frame, perceive
+from sim.perception import BlockReading, LatticeFrame, anchor_frame, perceive
 from sim.world import World
 
 # The paper's states and goals (SPEC §2), in a gravity-buildable order.
@@ -226,3 +226,65 @@ def test_structures_built_by_the_hand_map_to_their_state(world: World, name: str
         assert seen.ok, seen.faults
         assert seen.state == canonical(cells), (name, seed, frame)
         assert set(perceive(world, frame).cells.values()) == set(cells)
+
+
+# --- the thresholds of SPEC §3, from both sides (no settling: the pose is exactly as set) ---
+
+THRESHOLD_FRAME = LatticeFrame.on_table(0.5, 0.0, 0.6)
+
+
+def _read_one(
+    world: World, offset_m: float, yaw_deg: float, tilt_deg: float
+) -> tuple[Cell | None, str | None, BlockReading]:
+    """cube_h0 at cell (1, 0, 0) of the frame, shifted along the frame's x, turned by yaw_deg
+    about z relative to the frame, tilted by tilt_deg about its own x, its lowest corner 0.1 mm
+    above the table; returns (cell, fault, reading)."""
+    world.reset(0)
+    pos, yaw = THRESHOLD_FRAME.cell_to_world((1, 0, 0))
+    pos = pos + offset_m * np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    turn = yaw + np.radians(yaw_deg)
+    tilt = np.radians(tilt_deg)
+    about_z = np.array([np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2)])
+    about_x = np.array([np.cos(tilt / 2), np.sin(tilt / 2), 0.0, 0.0])
+    quat = np.empty(4)
+    mujoco.mju_mulQuat(quat, about_z, about_x)
+    half = world.block_edge("cube_h0") / 2.0
+    pos[2] = TABLE_Z + half * (np.cos(tilt) + np.sin(tilt)) + 1e-4
+    world.set_block_pose("cube_h0", pos, quat)
+    seen = perceive(world, THRESHOLD_FRAME)
+    reading = seen.readings["cube_h0"]
+    assert seen.readings.keys() == {"cube_h0"}
+    return seen.cells.get("cube_h0"), seen.faults.get("cube_h0"), reading
+
+
+@pytest.mark.parametrize(("offset_mm", "fault"), [(9.0, None), (-9.0, None), (11.0, "off-lattice"),
+                                                  (-11.0, "off-lattice")])  # fmt: skip
+def test_position_threshold_is_0_2_edge(world: World, offset_mm: float, fault: str | None) -> None:
+    assert BLOCK_EDGE * 0.2 == pytest.approx(0.010)
+    cell, seen_fault, reading = _read_one(world, offset_mm / 1000.0, 0.0, 0.0)
+    assert reading.offset_m == pytest.approx(abs(offset_mm) / 1000.0, abs=2e-4)
+    assert seen_fault == fault
+    assert cell == ((1, 0, 0) if fault is None else None)
+
+
+@pytest.mark.parametrize(
+    ("yaw_deg", "fault"),
+    [(9.0, None), (-9.0, None), (81.0, None), (99.0, None), (11.0, "off-lattice"),
+     (-11.0, "off-lattice"), (79.0, "off-lattice"), (101.0, "off-lattice")],
+)  # fmt: skip
+def test_yaw_threshold_is_10_degrees_mod_90(
+    world: World, yaw_deg: float, fault: str | None
+) -> None:
+    cell, seen_fault, reading = _read_one(world, 0.0, yaw_deg, 0.0)
+    folded = (yaw_deg + 45.0) % 90.0 - 45.0
+    assert reading.yaw_offset_deg == pytest.approx(folded, abs=1e-6)
+    assert seen_fault == fault
+    assert cell == ((1, 0, 0) if fault is None else None)
+
+
+@pytest.mark.parametrize(("tilt_deg", "fault"), [(9.0, None), (11.0, "toppled")])
+def test_tilt_threshold_is_10_degrees(world: World, tilt_deg: float, fault: str | None) -> None:
+    cell, seen_fault, reading = _read_one(world, 0.0, 0.0, tilt_deg)
+    assert reading.tilt_deg == pytest.approx(tilt_deg, abs=1e-6)
+    assert seen_fault == fault
+    assert cell == ((1, 0, 0) if fault is None else None)
