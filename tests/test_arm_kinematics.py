@@ -64,12 +64,24 @@ def arm() -> tuple[mujoco.MjModel, mujoco.MjData]:
 
 def test_names_follow_the_contract(arm: tuple[mujoco.MjModel, mujoco.MjData]) -> None:
     model, _ = arm
-    for name in (*JOINTS, *FINGERS):
-        assert model.joint(name).id >= 0
-    for name in (*ACTUATORS, "gripper"):
-        assert model.actuator(name).id >= 0
-    assert model.site("tcp").id >= 0
-    assert model.body("link0").id >= 0
+    # Name lookups raise KeyError when a name is missing; check what the names are attached to.
+    assert len(JOINTS) == 7 and len(ACTUATORS) == 7 and len(FINGERS) == 2
+    for name in JOINTS:
+        assert model.joint(name).type == mujoco.mjtJoint.mjJNT_HINGE, name
+    for name in FINGERS:
+        assert model.joint(name).type == mujoco.mjtJoint.mjJNT_SLIDE, name
+    for actuator, joint in zip(ACTUATORS, JOINTS, strict=True):
+        # Each arm actuator drives its own joint, in order.
+        assert model.actuator(actuator).trntype == mujoco.mjtTrn.mjTRN_JOINT
+        assert model.actuator(actuator).trnid[0] == model.joint(joint).id, actuator
+    assert model.actuator("gripper").trntype == mujoco.mjtTrn.mjTRN_TENDON
+    # The tool centre point rides on the wrist: its body descends from link7.
+    body, chain = int(model.site("tcp").bodyid[0]), []
+    while body != 0:
+        chain.append(body)
+        body = int(model.body_parentid[body])
+    assert model.body("link7").id in chain
+    assert model.body("link0").parentid[0] == 0  # the base hangs off the world body
     assert np.allclose(model.body("link0").pos, 0.0)
 
 

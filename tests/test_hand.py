@@ -1,4 +1,4 @@
-"""sim.hand: the human's hand sets cubes down on lattice cells within 2 mm and 1 degree."""
+"""sim.hand: the human's hand sets cubes down on lattice cells within 1 mm and 0.1 degree."""
 
 from __future__ import annotations
 
@@ -11,9 +11,12 @@ from sim.layout import TABLE_Z, WORKSPACE
 from sim.perception import LatticeFrame
 from sim.world import World
 
-POSITION_TOL = 2e-3
-YAW_TOL_DEG = 1.0
-NEIGHBOUR_TOL = 1e-3
+# What the hand achieves, measured (issue 14): at most 0.61 mm over 300 placements, 0.37 mm
+# and a yaw error below 1e-11 degrees over the 150 of CELLS at seeds 0-24, neighbours moved
+# at most 0.025 mm. The bounds leave room for physics noise, not for a hand that misses.
+POSITION_TOL = 1e-3
+YAW_TOL_DEG = 0.1
+NEIGHBOUR_TOL = 2e-4
 
 # A structure that uses every kind of placement: on the table, beside a block on all four
 # faces of the anchor, on top of a block, and on top of a column.

@@ -57,8 +57,11 @@ def test_reaches_random_top_down_poses(ik: ArmIk, full_arm) -> None:
         squeeze = natural_squeeze(target) + rng.uniform(-math.pi / 2, math.pi / 2)
         solution = ik.solve(target, tool_down(squeeze), HOME_Q)
         pos, rot = _tool_pose(full_arm, solution.q)
-        assert np.linalg.norm(pos - target) < 2e-4
-        assert np.allclose(rot, tool_down(squeeze), atol=2e-3)
+        # Checked on the full arm model, not the IK's own: solve stops inside its tolerance
+        # (0.1 mm); measured at most 0.085 mm and 1.9e-4 per rotation entry.
+        assert np.linalg.norm(pos - target) < ik.position_tolerance
+        assert np.linalg.norm(pos - target) == pytest.approx(solution.position_error, abs=1e-9)
+        assert np.allclose(rot, tool_down(squeeze), atol=5e-4)
         assert np.all(solution.q >= low) and np.all(solution.q <= high)
     assert len(ik.stats.solve_ms) >= 40
 
@@ -69,13 +72,20 @@ def test_out_of_reach_raises_unreachable(ik: ArmIk) -> None:
         ik.solve(np.array([1.3, 0.0, 0.05]), tool_down(0.0), HOME_Q)
 
 
-def test_short_stall_beside_the_base_is_accepted_not_unreachable(ik: ArmIk) -> None:
-    # Measured in `ppbr-sim place`: beside the base the QP settles ~0.3 mm short of the target
-    # (joint-limit margin), which is a usable pose, not an unreachable one.
+def test_short_stall_beside_the_base_is_accepted_not_unreachable(ik: ArmIk, full_arm) -> None:
+    # Measured in `ppbr-sim place`: beside the base the QP once settled ~0.3 mm short of the
+    # target (joint-limit margin), a usable pose, not an unreachable one. solve() raises
+    # beyond accept_position (1 mm), so check the pose on the full arm model instead: it now
+    # converges inside the solve tolerance (measured 0.073 mm, 0.005 degrees).
     ik.set_obstacles([])
     target = np.array([0.2557, 0.1201, 0.0328])
-    solution = ik.solve(target, tool_down(math.radians(-150)), HOME_Q)
-    assert solution.position_error < ik.accept_position
+    wanted = tool_down(math.radians(-150))
+    solution = ik.solve(target, wanted, HOME_Q)
+    pos, rot = _tool_pose(full_arm, solution.q)
+    assert np.linalg.norm(pos - target) < ik.position_tolerance
+    assert np.linalg.norm(pos - target) == pytest.approx(solution.position_error, abs=1e-9)
+    angle = math.degrees(math.acos(min(1.0, (np.trace(rot.T @ wanted) - 1.0) / 2.0)))
+    assert angle < 0.05
 
 
 # Beside the base (tool at x = 0.25 m, elbow near its limit), measured in `ppbr-sim place`
@@ -84,14 +94,16 @@ BESIDE_BASE_Q = np.array([0.805, -0.699, -1.605, -2.983, -1.419, 2.433, 1.214])
 BESIDE_BASE_LOW_Q = np.array([0.872, -0.983, -1.784, -2.947, -1.651, 2.187, 1.292])
 
 
-def test_small_step_beside_the_base_stays_next_to_the_warm_start(ik: ArmIk) -> None:
+def test_small_step_beside_the_base_stays_next_to_the_warm_start(ik: ArmIk, full_arm) -> None:
     # Before: the posture task sent the arm 0.52 rad round its null space for this 0.1 mm
     # step, and joint interpolation across that jump swung the tool millimetres off its line.
     ik.set_obstacles([])
     pos, rot = ik.forward(BESIDE_BASE_Q)
     squeeze = tool_squeeze_angle(rot)
     solution = ik.solve(pos + [0, 0, 1e-4], tool_down(squeeze), BESIDE_BASE_Q)
-    assert solution.position_error < ik.position_tolerance
+    # Independently of the solver's own error: the full arm model's kinematics of the answer.
+    reached, _ = _tool_pose(full_arm, solution.q)
+    assert np.linalg.norm(reached - (pos + [0, 0, 1e-4])) < 1e-5  # measured 2.7e-6 m
     assert np.max(np.abs(solution.q - BESIDE_BASE_Q)) < 0.05
 
 

@@ -29,6 +29,11 @@ def _warnings(data: mujoco.MjData) -> dict[str, int]:
     }
 
 
+def test_there_are_scene_files() -> None:
+    # An empty glob would turn the parametrized test below into one skip.
+    assert ASSETS / "scene.xml" in SCENE_FILES
+
+
 @pytest.mark.parametrize("path", SCENE_FILES, ids=[p.name for p in SCENE_FILES])
 def test_simulates_without_warnings(path: Path) -> None:
     model = _load(path)
@@ -112,15 +117,21 @@ def test_cubes_collide_with_cubes_table_and_pads(scene: mujoco.MjModel) -> None:
                     f"{mujoco.mj_id2name(scene, geom, b)}"
                 )
     hand_geoms = np.flatnonzero(scene.geom_bodyid == _id(scene, mujoco.mjtObj.mjOBJ_BODY, "hand"))
+    assert hand_geoms.size > 0, "the hand body has no geoms"
     assert all(not _collide(scene, h, c) for h in hand_geoms for c in cubes)
 
 
 def test_rendering_640x480(scene: mujoco.MjModel) -> None:
-    """A 640x480 renderer can be made for both cameras (skipped without an OpenGL backend)."""
+    """A 640x480 renderer can be made for both cameras (skipped only without an OpenGL
+    context: the backend MUJOCO_GL names cannot be loaded or cannot make a context)."""
+    from OpenGL.error import Error as OpenGLError  # PyOpenGL: mujoco's EGL/OSMesa bindings
+
     try:
-        renderer = mujoco.Renderer(scene, height=480, width=640)
-    except Exception as exc:  # no EGL/OSMesa on this machine
-        pytest.skip(f"no offscreen OpenGL context: {exc}")
+        context = mujoco.GLContext(640, 480)
+    except (ImportError, RuntimeError, OpenGLError) as exc:  # only the context creation
+        pytest.skip(f"no offscreen OpenGL context ({os.environ.get('MUJOCO_GL')}): {exc}")
+    context.free()
+    renderer = mujoco.Renderer(scene, height=480, width=640)  # any failure here is a failure
     data = mujoco.MjData(scene)
     mujoco.mj_forward(scene, data)
     with renderer:

@@ -24,7 +24,9 @@ def test_blocks_and_owners(world: World) -> None:
     ids = world.block_ids()
     assert ids == tuple(f"cube_h{i}" for i in range(6)) + tuple(f"cube_r{i}" for i in range(6))
     assert world.block_ids("human") == ids[:6]
+    assert world.block_ids("robot") == ids[6:]
     assert all(world.owner(b) == "robot" for b in world.block_ids("robot"))
+    assert all(world.owner(b) == "human" for b in world.block_ids("human"))
     assert world.block_edge("cube_h0") == pytest.approx(BLOCK_EDGE, abs=5e-4)
     with pytest.raises(UnknownBlock, match="cube_x9"):
         world.owner("cube_x9")
@@ -33,6 +35,7 @@ def test_blocks_and_owners(world: World) -> None:
 def test_home_poses_are_the_supply_rows(world: World) -> None:
     world.reset(0)
     for owner, y in (("human", 0.35), ("robot", -0.35)):
+        assert len(world.block_ids(owner)) == 6, owner
         for i, block in enumerate(world.block_ids(owner)):
             pos, quat = world.block_pose(block)
             assert pos[:2] == pytest.approx([0.30 + 0.08 * i, y], abs=1e-9)
@@ -47,6 +50,7 @@ def test_reset_is_seeded_and_jitter_is_bounded(world: World) -> None:
         return np.array([np.concatenate(world.block_pose(b)) for b in world.block_ids()])
 
     a, b, c = poses(7), poses(7), poses(8)
+    assert a.shape == (12, 7)
     assert np.array_equal(a, b)
     assert not np.allclose(a, c)
     for block, row in zip(world.block_ids(), a, strict=True):
