@@ -173,6 +173,8 @@ def test_algorithm1_needs_a_finite_positive_beta_r(beta_r: float) -> None:
 
 
 def test_algorithm1_agrees_with_the_levels_at_the_limit() -> None:
+    # A consistency check of the two entry points (Algorithm 1 shares the levels' code);
+    # the independent checks of what Algorithm 1 returns are in the next test.
     rng = np.random.default_rng(11)
     for _ in range(40):
         n_g, n_h, n_r = rng.integers(1, 5, size=3)
@@ -181,3 +183,33 @@ def test_algorithm1_agrees_with_the_levels_at_the_limit() -> None:
         assert np.array_equal(result.r3_posterior, r3_posterior(game, math.inf, 2.0))
         assert np.array_equal(result.r3_policy, r3_policy(game, math.inf, 2.0))
         assert result.leverage == leverage_map(game, 2.0)
+
+
+def test_algorithm1_on_separable_random_games_identifies_the_goal() -> None:
+    # Written from the definitions, not the levels: on a separable game each leveraging
+    # action a of θ is H2-optimal for θ alone, so R3's posterior is the indicator of θ, and
+    # R3 then plays oracle follow-ups of θ (zero cost: the oracle value V^O(θ) is reached).
+    rng = np.random.default_rng(12)
+    separable = 0
+    for _ in range(150):
+        n_g, n_h, n_r = (int(v) for v in rng.integers(2, 4, size=3))
+        game = random_game(rng, n_g, n_h, n_r, ragged=True)
+        result = ppbr(game, 2.0)
+        if not result.action_separable:
+            continue
+        separable += 1
+        values = result.h2_values
+        for g, goal in enumerate(game.goals):
+            assert result.leverage[goal], goal
+            for action in result.leverage[goal]:
+                a = game.human_index(action)
+                # Optimal for θ, and for no other goal (the sets are disjoint).
+                assert values[g, a] >= values[g].max() - 1e-9
+                others = [k for k in range(n_g) if k != g]
+                assert all(values[k, a] < values[k].max() - 1e-9 for k in others)
+                assert result.r3_posterior[a].tolist() == [float(k == g) for k in range(n_g)]
+                follow = game.q_team[g, a]
+                support = result.r3_policy[a] > 0
+                assert np.all(follow[support] == follow.max()), (goal, action)
+                assert follow.max() == game.q_team[g].max()  # V^O(θ) on this action
+    assert separable >= 20  # 38 of these 150 draws

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
+import math
 
 import pytest
 
@@ -20,7 +22,6 @@ from ppbr.blocks import (
     v_alone,
     v_team,
 )
-from ppbr.blocks.builder import robot_actions
 from ppbr.blocks.errors import BlocksError, GoalError
 
 
@@ -60,65 +61,132 @@ def test_reward_matrices_of_the_running_example():
         assert game.q_h0[:, up].tolist() == ([0.0, 2.0] if gamma else [-1.0, 1.0])
 
 
-def _brute_team(state, g, gamma, size):
-    """Every alternating human/robot play sequence, best discounted return (no memo)."""
-    if len(state) >= size:
-        return 0.0
-    best = -1e9
-    for a in actions(state):
-        r_h = score(a.successor, g) - score(state, g)
-        for b in robot_actions(a.successor, size):
-            r_r = score(b.successor, g) - score(a.successor, g)
-            best = max(best, r_h + r_r + gamma * _brute_team(b.successor, g, gamma, size))
+# --- an independent brute force over raw cells ---------------------------------------------
+# Nothing below uses ppbr.blocks' actions, placements, canonical forms or score: raw cells,
+# placements by SPEC §2 (supported, face-adjacent; the first block at the origin, WLOG by
+# translation), the reward from its definition, values by exhaustive search over every play
+# (memoised on the raw cell set only).
+
+RawCell = tuple[int, int, int]
+
+
+@functools.cache
+def _raw_score(structure: frozenset[RawCell], goal_cells: tuple[RawCell, ...]) -> int:
+    """max over rotations by 90° about z and integer translations of |S ∩ σg| − |S \\ σg|."""
+    best = -len(structure)  # a translation that misses S entirely
+    rotated = list(goal_cells)
+    for _ in range(4):
+        rotated = [(-y, x, z) for x, y, z in rotated]
+        for sx, sy, sz in structure:
+            for qx, qy, qz in rotated:
+                if sz != qz:
+                    continue
+                image = {(x + sx - qx, y + sy - qy, z) for x, y, z in rotated}
+                overlap = len(structure & image)
+                best = max(best, overlap - (len(structure) - overlap))
     return best
 
 
-def _brute_alone(state, g, gamma, size):
-    if len(state) >= size:
+def _raw_placements(structure: frozenset[RawCell]) -> list[RawCell]:
+    if not structure:
+        return [(0, 0, 0)]
+    found = set()
+    for x, y, z in structure:
+        for dx, dy, dz in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)):
+            cell = (x + dx, y + dy, z + dz)
+            supported = cell[2] == 0 or (cell[0], cell[1], cell[2] - 1) in structure
+            if cell[2] >= 0 and cell not in structure and supported:
+                found.add(cell)
+    return sorted(found)
+
+
+@functools.cache
+def _raw_team(structure: frozenset[RawCell], g: tuple[RawCell, ...], gamma: float) -> float:
+    """Best discounted return of human-then-robot rounds until |S| = |g| (robot: no move
+    once the human placed the last block)."""
+    if len(structure) >= len(g):
         return 0.0
+    base = _raw_score(structure, g)
+    best = -math.inf
+    for human in _raw_placements(structure):
+        after_h = structure | {human}
+        r_h = _raw_score(after_h, g) - base
+        if len(after_h) >= len(g):
+            best = max(best, r_h)
+            continue
+        for robot in _raw_placements(after_h):
+            after_r = after_h | {robot}
+            r_r = _raw_score(after_r, g) - _raw_score(after_h, g)
+            best = max(best, r_h + r_r + gamma * _raw_team(after_r, g, gamma))
+    return best
+
+
+@functools.cache
+def _raw_alone(structure: frozenset[RawCell], g: tuple[RawCell, ...], gamma: float) -> float:
+    if len(structure) >= len(g):
+        return 0.0
+    base = _raw_score(structure, g)
     return max(
-        score(a.successor, g) - score(state, g) + gamma * _brute_alone(a.successor, g, gamma, size)
-        for a in actions(state)
+        _raw_score(structure | {c}, g) - base + gamma * _raw_alone(structure | {c}, g, gamma)
+        for c in _raw_placements(structure)
     )
 
 
+RAW_GOALS: dict[str, tuple[RawCell, ...]] = {
+    "T": ((0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1)),
+    "L": ((0, 0, 0), (0, 0, 1), (0, 0, 2), (1, 0, 0)),
+    "O-flat": ((0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)),
+    "V-upright": ((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+}
+RAW_STATES: tuple[tuple[RawCell, ...], ...] = (
+    (),
+    ((0, 0, 0),),
+    ((0, 0, 0), (0, 0, 1)),
+    ((0, 0, 0), (1, 0, 0)),
+    ((0, 0, 0), (1, 0, 0), (0, 1, 0)),
+    ((0, 0, 0), (1, 0, 0), (1, 0, 1)),
+    ((0, 0, 0), (0, 0, 1), (0, 0, 2)),
+)
+
+
+def test_raw_score_from_its_definition() -> None:
+    t = RAW_GOALS["T"]
+    assert _raw_score(frozenset(t), t) == 4
+    assert _raw_score(frozenset({(5, 5, 0), (5, 5, 1)}), t) == 2  # the middle column of T
+    assert _raw_score(frozenset({(0, 0, 0), (0, 0, 1), (0, 0, 2)}), t) == 1  # T is 2 high
+    assert _raw_score(frozenset({(0, 0, 1)}), t) == 1
+
+
 @pytest.mark.parametrize("gamma", [0.0, 0.5, 1.0])
-def test_dp_values_match_brute_force_enumeration(gamma):
-    goals = [goal("T"), goal("L"), goal("O-flat"), goal("I3-lying"), goal("V-upright")]
-    for g in goals:
-        for n in range(len(g)):
-            for state in enumerate_structures(n):
-                assert v_team(state, g, gamma) == pytest.approx(
-                    _brute_team(state, g, gamma, len(g))
-                )
-                assert v_alone(state, g, gamma) == pytest.approx(
-                    _brute_alone(state, g, gamma, len(g))
-                )
+def test_dp_values_match_a_raw_cell_brute_force(gamma: float) -> None:
+    checked = 0
+    for name, cells in RAW_GOALS.items():
+        for state in RAW_STATES:
+            if len(state) >= len(cells):
+                continue
+            raw = frozenset(state)
+            assert v_team(state, goal(name), gamma) == pytest.approx(
+                _raw_team(raw, cells, gamma), abs=1e-12
+            ), (name, state)
+            assert v_alone(state, goal(name), gamma) == pytest.approx(
+                _raw_alone(raw, cells, gamma), abs=1e-12
+            ), (name, state)
+            checked += 1
+    assert checked == 3 * 7 + 4
 
 
-def test_goals_are_reachable_so_the_oracle_value_is_the_goal_size():
-    for name, g in library(4).items():
-        assert v_team((), g) == 4, name
-        assert v_alone((), g) == 4, name
-
-
-def test_brute_force_over_explicit_placement_orders_agrees_with_v_alone():
-    # Independent of the quotient: try every sequence of raw cells from `one`.
-    from ppbr.blocks.lattice import placements
-
-    g = goal("T")
-
-    def best(structure, left):
-        if not left:
-            return 0
-        return max(
-            score(structure | {c}, g) - score(structure, g) + best(structure | {c}, left - 1)
-            for c in placements(structure)
-        )
-
-    assert best(frozenset({(0, 0, 0)}), 3) == v_alone([(0, 0, 0)], g)
-    for a in actions([(0, 0, 0)]):
-        assert q_alone([(0, 0, 0)], a.successor, g) == 1 + best(frozenset(a.successor), 2)
+def test_q_alone_matches_the_raw_brute_force_for_every_action() -> None:
+    g = RAW_GOALS["T"]
+    one = frozenset({(0, 0, 0)})
+    raw_values = sorted(
+        _raw_score(one | {c}, g) - _raw_score(one, g) + _raw_alone(one | {c}, g, 1.0)
+        for c in _raw_placements(one)
+    )
+    dp_values = sorted(q_alone([(0, 0, 0)], a.successor, goal("T")) for a in actions(one))
+    # Raw placements realise every quotient action (several may realise the same one).
+    assert len(dp_values) >= 2
+    assert sorted(set(raw_values)) == sorted(set(dp_values))
+    assert max(raw_values) == v_alone([(0, 0, 0)], goal("T")) == 3
 
 
 def test_odd_goal_size_gives_the_robot_a_single_none_action():

@@ -30,7 +30,9 @@ def test_pedagogic_human_signals_and_only_ppbr_reads_the_signal_below_a_third(b)
     pp = make_robot("ppbr", GOALS, [b, 1 - b]).respond(UP, side, rng)
     assert ioc.r1_posterior["T"] == pytest.approx(2 * b / (1 + b))
     assert pp.r3_posterior["T"] == pytest.approx(1.0)
-    assert ioc.r3_posterior == pytest.approx(pp.r3_posterior)  # both reported by both
+    # Both robots report both posteriors (not one table read twice: each is its closed form).
+    assert ioc.r3_posterior == pytest.approx({"T": 1.0, "L": 0.0})
+    assert pp.r1_posterior["T"] == pytest.approx(2 * b / (1 + b))
     assert pp.belief["T"] == pytest.approx(1.0)
     assert pp.action is not None and pp.action.successor == parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
     ioc_builds_t = ioc.action.successor == parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
