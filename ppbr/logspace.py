@@ -125,8 +125,14 @@ def off_model_mask(prior: np.ndarray, values: np.ndarray, atol: float = ATOL) ->
 
 def _limit_posterior(prior: np.ndarray, values: np.ndarray, atol: float) -> np.ndarray:
     n_star = argmax_mask(values, axis=1, atol=atol).sum(axis=1)  # |A*(θ)| >= 1
-    # In log space: b(θ)/|A*(θ)| underflows to 0 for a denormal b (5e-324 / 2 == 0.0), and a
-    # row whose least-regret goals all underflow would be 0/0.
-    log_weights = log_prior(prior) - np.log(n_star)
     mask = least_regret_mask(prior, values, atol)
-    return _normalise_log(np.where(mask, log_weights[None, :], -math.inf), axis=1)
+    weights = np.where(mask, (prior / n_star)[None, :], 0.0)
+    # A subnormal b(θ) loses its digits when divided by |A*(θ)|, down to 0 (5e-324 / 2 == 0.0),
+    # and a row whose least-regret goals all underflow would be 0/0: those rows, and only
+    # those (the others keep the exact linear weights), are weighed in log space.
+    subnormal = (prior > 0) & (prior < np.finfo(float).tiny)
+    rows = np.any(mask & subnormal[None, :], axis=1)
+    if np.any(rows):
+        log_weights = np.where(mask[rows], (log_prior(prior) - np.log(n_star))[None, :], -math.inf)
+        weights[rows] = _normalise_log(log_weights, axis=1)
+    return weights / weights.sum(axis=1, keepdims=True)

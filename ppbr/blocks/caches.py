@@ -11,7 +11,7 @@ _MEMOS: dict[str, tuple[str, ...]] = {
     "ppbr.blocks.actions": ("_successors", "_actions"),
     "ppbr.blocks.reward": ("best_overlap",),
     "ppbr.blocks.dp": ("_v_team", "_v_alone"),
-    "ppbr.blocks.library": ("enumerate_structures", "library"),
+    "ppbr.blocks.library": ("_named", "enumerate_structures", "library"),
     "ppbr.blocks.builder": ("_build",),
 }
 
