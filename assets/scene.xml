@@ -1,7 +1,9 @@
 <mujoco model="ppbr scene">
   <!--
     The block-building world: a table, twelve 5 cm cubes in two supply rows, the human's
-    kinematic hand and the arm (arm.xml). Layout: docs/ARCHITECTURE.md, "Scene layout".
+    kinematic hand and the arm (arm.xml, to its flange). The arm's end effector (jaws.xml or
+    suction.xml) is attached at the flange when the scene is loaded: sim/scene.py,
+    World.load(gripper=...). Layout: docs/ARCHITECTURE.md, "Scene layout".
 
     Physics settings, measured on this scene with the human's hand building a six-block
     structure (six random anchors; tests/test_hand.py and tests/test_world.py check the errors
@@ -16,13 +18,18 @@
     - elliptic cones with impratio 10, as NOTES.md and arm.xml ask for friction grasps
       (pyramidal or impratio 1 place the hand's cubes equally well).
     - implicitfast integrator: damping of the arm's position servos is integrated implicitly.
+    - noslip_iterations 3, for the jaws' friction grasp: without it the held cube slipped
+      5.2 mm down the pads (and 3.6 mm across them) over a lift, a 0.5 m transport and three
+      10 cm up-and-down moves; with it, 1.7 mm and 0.4 mm (the planner's pre-release
+      correction removes the rest). No measurable cost in real-time factor (20.7 vs 20.8).
+      With impratio 50 (and no noslip) the pads lost the cube in the first lift.
   -->
   <include file="arm.xml"/>
 
   <compiler angle="radian" autolimits="true"/>
 
   <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="20"
-          ls_iterations="20" cone="elliptic" impratio="10">
+          ls_iterations="20" cone="elliptic" impratio="10" noslip_iterations="3">
     <flag sleep="enable"/>
   </option>
 

@@ -21,3 +21,7 @@ class BlockFell(PlannerError):
 
 class PlacementMissed(PlannerError):
     """The block settled, but not on its target pose."""
+
+
+class SuctionLost(GraspLost):
+    """The vacuum cup dropped the cube, or holds it off-centre or tilted (a misaligned cup)."""

@@ -1,8 +1,9 @@
 """Inverse kinematics of the tool site with mink, on an arm-only model.
 
-The IK model is arm.xml with the finger slides removed (jaws frozen at the width of a held
-cube) plus a fixed set of static boxes that stand in for the blocks of the structure, so the
-QP stays 7-dimensional and collision avoidance sees what the real arm might hit.
+The IK model is arm.xml with its end effector (jaws.xml or suction.xml) at the flange, the
+finger slides removed (jaws frozen at the width of a held cube), plus a fixed set of static
+boxes that stand in for the blocks of the structure, so the QP stays 7-dimensional and
+collision avoidance sees what the real arm might hit.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from planner.arm import ARM_XML, FINGERS, HOME_Q, TCP
 from planner.errors import UnreachableTarget
+from sim.scene import Gripper, compile_spec, compose_spec
 
 MAX_OBSTACLES: int = 16
 PARKED: np.ndarray = np.array([0.0, 0.0, -10.0])  # where unused obstacle boxes wait
@@ -50,9 +52,10 @@ class IkStats:
     solve_ms: list[float] = field(default_factory=list)
 
 
-def build_ik_model(edge: float = 0.05) -> mujoco.MjModel:
-    """arm.xml without jaws' joints, actuators or keyframes, plus MAX_OBSTACLES parked boxes."""
-    spec = mujoco.MjSpec.from_file(str(ARM_XML))
+def build_ik_model(edge: float = 0.05, gripper: Gripper = "jaws") -> mujoco.MjModel:
+    """arm.xml with its end effector, without the jaws' joints, actuators or keyframes, plus
+    MAX_OBSTACLES parked boxes."""
+    spec = compose_spec(ARM_XML, gripper)
     for key in list(spec.keys):
         spec.delete(key)
     for actuator in list(spec.actuators):
@@ -62,6 +65,8 @@ def build_ik_model(edge: float = 0.05) -> mujoco.MjModel:
     for tendon in list(spec.tendons):
         spec.delete(tendon)
     for name, side in zip(FINGERS, (1.0, -1.0), strict=True):
+        if spec.joint(name) is None:
+            continue  # the suction cup has no fingers
         spec.delete(spec.joint(name))
         body = spec.body(name)
         body.pos = [body.pos[0], body.pos[1] + side * HELD_JAW, body.pos[2]]
@@ -76,7 +81,7 @@ def build_ik_model(edge: float = 0.05) -> mujoco.MjModel:
             contype=1,
             conaffinity=1,
         )
-    return spec.compile()
+    return compile_spec(spec)
 
 
 class ArmIk:
@@ -91,8 +96,9 @@ class ArmIk:
         accept_rotation: float = math.radians(0.5),
         max_iterations: int = 200,
         clearance: float = 0.004,
+        gripper: Gripper = "jaws",
     ) -> None:
-        self.model = build_ik_model()
+        self.model = build_ik_model(gripper=gripper)
         self.stats = stats if stats is not None else IkStats()
         self.position_tolerance = position_tolerance
         self.rotation_tolerance = rotation_tolerance

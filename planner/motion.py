@@ -11,6 +11,11 @@ from planner.trajectory import JointPath
 from sim.world import World
 
 CONTROL_STEPS: int = 5  # physics steps per servo update: 100 Hz at the scene's 2 ms
+# The vacuum cup's servo targets change every physics step (500 Hz): at 100 Hz each target
+# step jolts the tool (kp times the step), and the jolts shook a held cube off the cup's
+# contact layer (measured on a 10 cm lift at 0.1 m/s: at 100 Hz the cube chattered in and out
+# of contact by up to 1.3 mm, slid 13 mm and was lost; at 500 Hz it stayed within 0.12 mm).
+SUCTION_CONTROL_STEPS: int = 1
 
 
 class Mover:
@@ -19,6 +24,7 @@ class Mover:
     def __init__(self, world: World) -> None:
         self.world = world
         self.index = ArmIndex.of(world.model)
+        self.control_steps = SUCTION_CONTROL_STEPS if self.index.suction else CONTROL_STEPS
         model = world.model
         # A position servo with damping kv (plus the joint's own damping) settles to a lag of
         # (kv + damping) / kp times the joint speed; leading the target by that much removes
@@ -44,8 +50,8 @@ class Mover:
         return self.world.data.ctrl[self.index.actuators].copy()
 
     def follow(self, path: JointPath) -> None:
-        """Track a joint path, updating the servo targets at 100 Hz."""
-        dt = CONTROL_STEPS * self.world.timestep
+        """Track a joint path, updating the servo targets every `control_steps` steps."""
+        dt = self.control_steps * self.world.timestep
         t = 0.0
         ctrl = self.world.data.ctrl
         while t < path.duration:
@@ -53,7 +59,7 @@ class Mover:
             t += dt
             q_next = path.at(t)
             ctrl[self.index.actuators] = q_next + self.lead * (q_next - q_now) / dt
-            self._step(CONTROL_STEPS)
+            self._step(self.control_steps)
         ctrl[self.index.actuators] = path.end
 
     def wait(self, seconds: float) -> None:
@@ -72,7 +78,8 @@ class Mover:
         return gap
 
     def jaws(self, target: float, duration: float) -> None:
-        """Ramp the gripper's target linearly to `target` over `duration` seconds."""
+        """Ramp the end effector's control (jaw travel, or suction 0..1) linearly to `target`
+        over `duration` seconds."""
         ctrl = self.world.data.ctrl
         start = float(ctrl[self.index.gripper])
         steps = max(1, round(duration / (CONTROL_STEPS * self.world.timestep)))

@@ -1,9 +1,12 @@
-"""Pick a cube from anywhere on the table and set it down on a target pose, by friction grasp.
+"""Pick a cube from anywhere on the table and set it down on a target pose, with the arm's
+end effector: the parallel jaws (a friction grasp) or the vacuum cup (an adhesion actuator
+holding the cube by its top face).
 
 One placement: approach, descend, grasp, lift, transport, align, lower, release, retreat.
 Before letting go the planner measures the held cube's pose (at approach height and again just
 above the target) and moves the tool by the error, because the cube slips in the soft friction
-grasp by millimetres. A failed placement is retried once from a fresh grasp.
+grasp (or creeps on the cup) by millimetres. A failed placement is retried once from a fresh
+grasp.
 """
 
 from __future__ import annotations
@@ -11,14 +14,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
-from planner.arm import GRIPPER_CLOSED, GRIPPER_OPEN, HOME_Q, JAW_HOLDING_MIN, ArmIndex
+from planner.arm import (
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    HOME_Q,
+    JAW_HOLDING_MIN,
+    SUCTION_OFF,
+    SUCTION_ON,
+    ArmIndex,
+)
 from planner.errors import (
     BlockFell,
     GraspLost,
     PlacementMissed,
     PlannerError,
+    SuctionLost,
     UnreachableTarget,
 )
 from planner.grasp import (
@@ -31,8 +44,9 @@ from planner.ik import ArmIk, IkStats, Obstacle
 from planner.motion import Mover
 from planner.poses import tool_squeeze_angle
 from planner.trajectory import JointPath, ToolPose, line
-from sim.angles import cube_yaw, fold_quarter, toppled, upright
+from sim.angles import QUARTER, cube_yaw, fold_quarter, toppled, upright
 from sim.layout import BLOCK_EDGE
+from sim.scene import GRIPPERS, Gripper
 from sim.world import World
 
 HOME_CLEARANCE: float = 0.2  # tool height before swinging home in joint space (metres)
@@ -60,6 +74,12 @@ class PlaceSettings:
     miss_limit: float = 0.2 * BLOCK_EDGE  # SPEC 3: farther than this, not on its cell
     miss_yaw: float = math.radians(10.0)
     park: bool = True  # return to the ready pose after each placement, clear of the human
+    suction_time: float = 0.2  # the cup's adhesion ramps on (and off) over this long
+    # The cup stops this far above the cube's top face to take it: inside the cup's 1 mm
+    # contact margin (assets/suction.xml), so the adhesion has contacts to pull through,
+    # without pressing the cube into the table.
+    cup_standoff: float = 5e-4
+    suction_tilt: float = math.radians(3.0)  # held cube tilted more than this on the cup: lost
 
 
 @dataclass(frozen=True)
@@ -76,10 +96,19 @@ class PlaceResult:
 class PickPlace:
     """The arm's pick-and-place skill; keeps IK timings and physics time across placements."""
 
-    def __init__(self, settings: PlaceSettings | None = None, stats: IkStats | None = None):
+    def __init__(
+        self,
+        settings: PlaceSettings | None = None,
+        stats: IkStats | None = None,
+        *,
+        gripper: Gripper = "jaws",
+    ) -> None:
+        if gripper not in GRIPPERS:
+            raise ValueError(f"unknown gripper {gripper!r}; choose one of {GRIPPERS}")
+        self.gripper: Gripper = gripper
         self.settings = settings or PlaceSettings()
         self.ik_stats = stats if stats is not None else IkStats()
-        self.ik = ArmIk(self.ik_stats)
+        self.ik = ArmIk(self.ik_stats, gripper=gripper)
         self.physics_wall = 0.0
         self.physics_sim = 0.0
 
@@ -90,9 +119,13 @@ class PickPlace:
     ) -> PlaceResult:
         """Move `block_id` to rest at `target_pos` (its centre) with yaw `target_yaw` (mod 90).
 
-        Raises UnreachableTarget, GraspLost, BlockFell or PlacementMissed.
+        Raises UnreachableTarget, GraspLost (SuctionLost for the cup), BlockFell or
+        PlacementMissed. The world must carry this planner's gripper (World.load(gripper=...)).
         """
         target_pos = np.asarray(target_pos, dtype=float)
+        if world.gripper != self.gripper:
+            raise ValueError(f"the planner drives the {self.gripper}, the world's arm carries "
+                             f"the {world.gripper}")
         mover = Mover(world)
         before = self._structure_poses(world, exclude=block_id)
         try:
@@ -139,7 +172,7 @@ class PickPlace:
             self._let_go(world, mover)
             self._home(world, mover)
         except PlannerError:
-            mover.jaws(GRIPPER_OPEN, 0.2)  # the caller gets the first error, not this one
+            mover.jaws(mover.index.released, 0.2)  # the caller gets the first error, not this
 
     # --- one attempt ----------------------------------------------------------------------
 
@@ -152,7 +185,7 @@ class PickPlace:
             [Obstacle(*world.block_pose(b), BLOCK_EDGE / 2) for b in world.block_ids()
              if b != block_id]
         )
-        place_angles = free_squeeze_angles(target_pos, target_yaw, others, BLOCK_EDGE)
+        place_angles = self._tool_angles(target_pos, target_yaw, others)
         if not place_angles:
             raise UnreachableTarget(
                 f"target {np.round(target_pos, 3).tolist()} has neighbours across both axes: "
@@ -165,7 +198,10 @@ class PickPlace:
         self._deliver(world, mover, tool, block_id, offset, target_pos, target_yaw,
                       place_squeeze, away_from_neighbours(target_pos, others, BLOCK_EDGE))
         # Release and retreat.
-        mover.jaws(mover.index.jaw(world.data) + self.settings.open_travel, 0.2)
+        if mover.index.suction:
+            mover.jaws(SUCTION_OFF, self.settings.suction_time)
+        else:
+            mover.jaws(mover.index.jaw(world.data) + self.settings.open_travel, 0.2)
         mover.wait(0.1)
         self._let_go(world, mover)
         self._verify(world, block_id, target_pos, target_yaw)
@@ -181,27 +217,36 @@ class PickPlace:
         if toppled(cube_quat):
             tilt = upright(cube_quat)[0]
             raise BlockFell(f"{block_id} is not upright ({tilt:.0f} deg)")
-        pick_angles = free_squeeze_angles(cube_pos, cube_yaw(cube_quat), others, BLOCK_EDGE)
+        pick_angles = self._tool_angles(cube_pos, cube_yaw(cube_quat), others)
         if not pick_angles:
             raise UnreachableTarget(f"{block_id} has neighbours across both axes: no room to grip")
         squeeze = closest(pick_angles, natural_squeeze(cube_pos))
         tool = self._commanded_tool(mover)
-        mover.jaws(GRIPPER_OPEN, 0.1)
+        mover.jaws(idx.released, 0.1)
         above_cube = ToolPose(cube_pos + [0, 0, s.pregrasp_height], squeeze)
         tool = self._move(mover, tool, tool.at_height(max(tool.pos[2], travel_z)))
         tool = self._move(mover, tool, above_cube.at_height(max(travel_z, above_cube.pos[2])))
         tool = self._move(mover, tool, above_cube)
-        tool = self._move(mover, tool, ToolPose(cube_pos.copy(), squeeze), s.fine_speed)
+        grasp = cube_pos + [0, 0, s.cup_standoff if idx.suction else 0.0]
+        tool = self._move(mover, tool, ToolPose(grasp, squeeze), s.fine_speed)
         mover.converge()
-        mover.jaws(GRIPPER_CLOSED, s.close_time)
-        mover.wait(0.2)
-        if idx.jaw(world.data) < JAW_HOLDING_MIN:
-            raise GraspLost(f"jaws closed on nothing at {block_id}")
+        if idx.suction:
+            mover.jaws(SUCTION_ON, s.suction_time)
+            mover.wait(0.1)
+            if not self._cup_touches(world, idx, block_id):
+                raise SuctionLost(f"the cup does not touch {block_id}")
+        else:
+            mover.jaws(GRIPPER_CLOSED, s.close_time)
+            mover.wait(0.2)
+            if idx.jaw(world.data) < JAW_HOLDING_MIN:
+                raise GraspLost(f"jaws closed on nothing at {block_id}")
         tool = self._move(mover, tool, tool.at_height(travel_z), s.fine_speed * 2)
         mover.converge()
         offset = self._held_offset(world, idx, block_id)
         if np.linalg.norm(offset) > s.slip_limit:
-            raise GraspLost(f"{block_id} slipped {np.linalg.norm(offset) * 1e3:.0f} mm in the lift")
+            error = SuctionLost if idx.suction else GraspLost
+            raise error(f"{block_id} slipped {np.linalg.norm(offset) * 1e3:.0f} mm in the lift")
+        self._check_held(world, idx, block_id)
         return tool, offset
 
     def _deliver(
@@ -222,6 +267,10 @@ class PickPlace:
         tool = self._move(mover, tool, ToolPose(high - offset, squeeze))
         self._check_held(world, mover.index, block_id)
         tool = self._correct(world, mover, tool, block_id, high, target_yaw, 1)
+        if mover.index.suction:
+            self._deliver_on_cup(world, mover, tool, block_id, target_pos, target_yaw, standoff,
+                                 high)
+            return
         # Corrected hovering just above the support, then set down straight: corrected on
         # the support, a cube pressed onto it sticks while the tool moves by the measured
         # error, the pads take up the difference, and the cube springs off when the jaws
@@ -238,6 +287,37 @@ class PickPlace:
             self._move(mover, tool, tool.moved(-standoff), s.fine_speed)
             mover.converge()
         self._check_held(world, mover.index, block_id)
+
+    def _deliver_on_cup(
+        self, world: World, mover: Mover, tool: ToolPose, block_id: str,
+        target_pos: np.ndarray, target_yaw: float, standoff: np.ndarray, high: np.ndarray,
+    ) -> None:
+        """The cup's way down: to `hover_gap` above the support beside the cell (`standoff`
+        from its same-layer neighbours), corrected, in sideways at that height, corrected
+        again, then straight down onto the support. The cup holds the cube by its top, so
+        nothing beside the cube is in the way, and it never slides on its support."""
+        s = self.settings
+        hover = target_pos + standoff + [0, 0, s.hover_gap]
+        tool = self._move(mover, tool, tool.moved(hover - high), s.fine_speed)
+        tool = self._correct(world, mover, tool, block_id, hover, target_yaw, 1)
+        above = target_pos + [0, 0, s.hover_gap]
+        if np.any(standoff):
+            tool = self._move(mover, tool, tool.moved(above - hover), s.fine_speed)
+        tool = self._correct(world, mover, tool, block_id, above, target_yaw, s.corrections)
+        low = target_pos + [0, 0, s.release_gap]
+        self._move(mover, tool, tool.moved(low - above), s.fine_speed)
+        mover.converge()
+        self._check_held(world, mover.index, block_id)
+
+    def _tool_angles(
+        self, center: np.ndarray, yaw: float, others: list[np.ndarray]
+    ) -> list[float]:
+        """Tool angles (the jaws' squeeze direction) that may take or set down a cube here:
+        for the jaws, the free squeeze axes; the cup holds a cube by its top, from any of its
+        four sides."""
+        if self.gripper == "suction":
+            return [yaw + k * QUARTER for k in range(4)]
+        return free_squeeze_angles(center, yaw, others, BLOCK_EDGE)
 
     # --- steps ----------------------------------------------------------------------------
 
@@ -269,8 +349,12 @@ class PickPlace:
         return tool
 
     def _let_go(self, world: World, mover: Mover) -> None:
-        """Open the jaws fully and back the tool straight up, clear of the blocks."""
-        mover.jaws(GRIPPER_OPEN, 0.2)
+        """Open the jaws fully (or switch the suction off) and back the tool straight up, clear
+        of the blocks."""
+        if mover.index.suction:
+            mover.jaws(SUCTION_OFF, self.settings.suction_time)
+        else:
+            mover.jaws(GRIPPER_OPEN, 0.2)
         tool = self._tool_now(world, mover.index)
         up = max(tool.pos[2] + 0.06, self._travel_height(world, None, tool.pos))
         lift_speed = 2 * self.settings.fine_speed
@@ -320,11 +404,42 @@ class PickPlace:
 
     def _check_held(self, world: World, idx: ArmIndex, block_id: str) -> None:
         now = self._held_offset(world, idx, block_id)
+        if idx.suction:
+            _, tool_rot = idx.tcp_pose(world.data)
+            tilt = self._tilt_on_tool(world, tool_rot, block_id)
+            if (not self._cup_touches(world, idx, block_id)
+                    or np.linalg.norm(now) > self.settings.slip_limit
+                    or tilt > self.settings.suction_tilt):
+                raise SuctionLost(
+                    f"{block_id} is {np.linalg.norm(now) * 1e3:.0f} mm from the tool and "
+                    f"tilted {math.degrees(tilt):.1f} deg on the cup"
+                )
+            return
         if idx.jaw(world.data) < JAW_HOLDING_MIN or np.linalg.norm(now) > self.settings.slip_limit:
             raise GraspLost(
                 f"{block_id} is {np.linalg.norm(now) * 1e3:.0f} mm from the tool "
                 f"(jaws at {idx.jaw(world.data) * 1e3:.0f} mm)"
             )
+
+    @staticmethod
+    def _cup_touches(world: World, idx: ArmIndex, block_id: str) -> bool:
+        """Whether the cup has a contact with the cube (within its margin)."""
+        body = world.body_id(block_id)
+        geom_body = world.model.geom_bodyid
+        for contact in world.data.contact[: world.data.ncon]:
+            pair = (int(contact.geom1), int(contact.geom2))
+            if idx.cup_geom in pair and body in (geom_body[pair[0]], geom_body[pair[1]]):
+                return True
+        return False
+
+    @staticmethod
+    def _tilt_on_tool(world: World, tool_rot: np.ndarray, block_id: str) -> float:
+        """Angle between the tool's axis and the cube's axis nearest to it (radians)."""
+        _, quat = world.block_pose(block_id)
+        mat = np.empty(9)
+        mujoco.mju_quat2Mat(mat, quat)
+        cosines = np.abs(mat.reshape(3, 3).T @ tool_rot[:, 2])
+        return float(np.arccos(min(1.0, float(np.max(cosines)))))
 
     def _travel_height(self, world: World, block_id: str | None, target: np.ndarray) -> float:
         """Tool height at which a held cube clears every block on the table."""

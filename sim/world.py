@@ -12,10 +12,10 @@ import numpy as np
 
 from sim.angles import yaw_quat
 from sim.errors import NotSettled, SceneError, SupplyEmpty, UnknownBlock
+from sim.scene import SCENE_PATH, Gripper, compose, gripper_of
 
 Owner = Literal["human", "robot"]
 
-SCENE_PATH = Path(__file__).resolve().parents[1] / "assets" / "scene.xml"
 SUPPLY_SITES: dict[Owner, str] = {"human": "supply_human", "robot": "supply_robot"}
 _PREFIXES: dict[str, Owner] = {"cube_h": "human", "cube_r": "robot"}
 
@@ -85,16 +85,24 @@ class World:
         self._listeners: list[_Listener] = []
 
     @classmethod
-    def load(cls, path: str | Path | None = None) -> World:
-        """Compile a scene file (default: assets/scene.xml) and reset it with seed 0."""
+    def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
+        """Compile a scene file (default: assets/scene.xml) with the arm's end effector
+        (`"jaws"`, the default, or `"suction"`) attached at its flange, and reset it with
+        seed 0. A file without the arm's flange site loads as it is."""
         path = Path(path) if path is not None else SCENE_PATH
         try:
-            model = mujoco.MjModel.from_xml_path(str(path))
+            spec = mujoco.MjSpec.from_file(str(path))
         except ValueError as exc:
             raise SceneError(f"cannot load scene {path}: {exc}") from exc
+        model = compose(path, gripper) if spec.site("flange") is not None else spec.compile()
         world = cls(model)
         world.reset(0)
         return world
+
+    @property
+    def gripper(self) -> Gripper:
+        """The arm's end effector in this world: `"jaws"` or `"suction"`."""
+        return gripper_of(self.model)
 
     # --- blocks ---------------------------------------------------------------------------
 

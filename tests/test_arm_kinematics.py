@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from planner.arm import ACTUATORS, ARM_XML, FINGERS, HOME_Q, JOINTS, ArmIndex, set_home
+from sim.scene import compose
 
 # Panda DH (Craig's convention): a_{i-1}, d_i, alpha_{i-1}; then the flange, 0.107 along z7.
 PANDA_DH: tuple[tuple[float, float, float], ...] = (
@@ -58,7 +59,7 @@ def panda_flange(q: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def arm() -> tuple[mujoco.MjModel, mujoco.MjData]:
-    model = mujoco.MjModel.from_xml_path(str(ARM_XML))
+    model = compose(ARM_XML, "jaws")
     return model, mujoco.MjData(model)
 
 

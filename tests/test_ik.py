@@ -22,6 +22,7 @@ from planner.trajectory import (
 )
 from sim.angles import fold_quarter, wrap
 from sim.profile import min_jerk
+from sim.scene import compose
 
 EDGE = 0.05
 
@@ -33,8 +34,8 @@ def ik() -> ArmIk:
 
 @pytest.fixture(scope="module")
 def full_arm() -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The complete arm.xml (fingers and all), to check IK answers independently."""
-    model = mujoco.MjModel.from_xml_path(str(ARM_XML))
+    """The complete arm with its jaws (fingers and all), to check IK answers independently."""
+    model = compose(ARM_XML, "jaws")
     return model, mujoco.MjData(model)
 
 

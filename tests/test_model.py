@@ -1,5 +1,6 @@
-"""Every scene file in assets/ compiles, simulates with control noise without any MuJoCo
-warning, and the full scene has the names and settings the layout promises."""
+"""Every file in assets/ compiles, and so does the scene with each end effector attached; each
+simulates with control noise without any MuJoCo warning, and the full scene has the names and
+settings the layout promises, for both grippers."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from sim.scene import ARM_PATH, GRIPPERS, compose
+
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SCENE_FILES = sorted(ASSETS.glob("*.xml"))
 SIM_SECONDS = 3.0
@@ -23,15 +26,23 @@ def _load(path: Path) -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(path))
 
 
+# Each file on its own, the arm with each end effector, and the scene with each.
+MODELS: dict[str, object] = {
+    **{p.name: (lambda p=p: _load(p)) for p in SCENE_FILES},
+    **{f"arm+{g}": (lambda g=g: compose(ARM_PATH, g)) for g in GRIPPERS},
+    **{f"scene+{g}": (lambda g=g: compose(ASSETS / "scene.xml", g)) for g in GRIPPERS},
+}
+
+
 def _warnings(data: mujoco.MjData) -> dict[str, int]:
     return {
         mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number
     }
 
 
-@pytest.mark.parametrize("path", SCENE_FILES, ids=[p.name for p in SCENE_FILES])
-def test_simulates_without_warnings(path: Path) -> None:
-    model = _load(path)
+@pytest.mark.parametrize("name", list(MODELS))
+def test_simulates_without_warnings(name: str) -> None:
+    model = MODELS[name]()  # type: ignore[operator]
     data = mujoco.MjData(model)
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     if key >= 0:
@@ -43,13 +54,53 @@ def test_simulates_without_warnings(path: Path) -> None:
         noise = rng.normal(0.0, NOISE, size=model.nu) * (high - low)
         data.ctrl[:] = np.clip(base + noise, low, high)
         mujoco.mj_step(model, data, nstep=10)
-        assert np.all(np.isfinite(data.qpos)), f"{path.name}: state diverged at t={data.time}"
-    assert _warnings(data) == {}, f"{path.name} warned: {_warnings(data)}"
+        assert np.all(np.isfinite(data.qpos)), f"{name}: state diverged at t={data.time}"
+    assert _warnings(data) == {}, f"{name} warned: {_warnings(data)}"
+
+
+@pytest.fixture(scope="module", params=GRIPPERS)
+def scene(request: pytest.FixtureRequest) -> mujoco.MjModel:
+    return compose(ASSETS / "scene.xml", request.param)
 
 
 @pytest.fixture(scope="module")
-def scene() -> mujoco.MjModel:
-    return _load(ASSETS / "scene.xml")
+def jaws_scene() -> mujoco.MjModel:
+    return compose(ASSETS / "scene.xml", "jaws")
+
+
+def test_home_keyframe_sets_each_gripper_at_rest(scene: mujoco.MjModel) -> None:
+    key = scene.key("home").id
+    names = {scene.actuator(i).name for i in range(scene.nu)}
+    if "suction" in names:
+        assert scene.key_ctrl[key, scene.actuator("suction").id] == 0.0  # suction off
+        assert scene.actuator_trntype[scene.actuator("suction").id] == mujoco.mjtTrn.mjTRN_BODY
+        assert "finger_left" not in {scene.joint(i).name for i in range(scene.njnt)}
+    else:
+        for finger in ("finger_left", "finger_right"):
+            assert scene.key_qpos[key, scene.joint(finger).qposadr[0]] == pytest.approx(0.04)
+        assert scene.key_ctrl[key, scene.actuator("gripper").id] == pytest.approx(0.04)
+    assert scene.site("tcp").id >= 0 and scene.body("gripper_base").id >= 0
+
+
+def test_cup_detects_contacts_before_touching_without_pushing() -> None:
+    # The cup's 3 mm detection layer is `gap` (inactive contacts the adhesion pulls through),
+    # not `margin` (which would push the cube off at 3 mm): a cube 1.5 mm below the pad has
+    # contacts with the cup, all inactive.
+    model = compose(ASSETS / "scene.xml", "suction")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    cup = model.geom("suction_cup").id
+    cube = model.body("cube_r0").id
+    out = data.geom_xmat[cup].reshape(3, 3)[:, 2]  # the cup's axis, pointing out of the tool
+    assert out[2] < -0.99
+    adr = model.jnt_qposadr[model.body_jntadr[cube]]
+    # Pad face 1.5 mm above the cube's top face (pad half thickness 1.5 mm, cube half 24.9 mm).
+    data.qpos[adr : adr + 3] = data.geom_xpos[cup] + out * (0.0015 + 0.0015 + 0.0249)
+    mujoco.mj_forward(model, data)
+    touching = [c for c in data.contact[: data.ncon] if cup in (c.geom1, c.geom2)]
+    assert touching, "the cup sees no contact 1.5 mm above a cube"
+    assert all(c.exclude == 1 for c in touching), [c.exclude for c in touching]
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -98,11 +149,15 @@ def _finger_geoms(model: mujoco.MjModel) -> list[int]:
     return [g for g in range(model.ngeom) if model.geom_bodyid[g] in fingers]
 
 
-def test_cubes_collide_with_cubes_table_and_pads(scene: mujoco.MjModel) -> None:
+def test_cubes_collide_with_cubes_table_and_pads(jaws_scene: mujoco.MjModel) -> None:
+    scene = jaws_scene
     geom = mujoco.mjtObj.mjOBJ_GEOM
     cubes = [_id(scene, geom, f"cube_{o}{i}") for o in "hr" for i in range(6)]
     pads = [g for g in _finger_geoms(scene) if "pad" in (mujoco.mj_id2name(scene, geom, g) or "")]
     assert len(pads) == 2, "expected one pad geom (name containing 'pad') on each finger"
+    suction = compose(ASSETS / "scene.xml", "suction")
+    assert all(_collide(suction, _id(suction, geom, "suction_cup"), _id(suction, geom, c))
+               for c in ("cube_h0", "cube_r0"))
     others = [_id(scene, geom, "table"), *pads]
     for a in cubes:
         for b in cubes + others:
