@@ -5,9 +5,16 @@ A trial puts an anchor at a random pose in the workspace; the robot then places 
 one more, in random order. After every placement the perception shim must report no fault and
 the canonical state of the cells placed so far.
 
+With `--gripper suction` the arm carries the vacuum cup and a trial builds a whole structure:
+one of the gravity-buildable 4-block structures (`ppbr.blocks.enumerate_structures(4)`, drawn
+uniformly, so every cell of every structure is a target, corner cells included), from a random
+anchor, in a random buildable order, every block placed by the robot.
+
 Trial k draws from its own generator, seeded with (seed, k), and resets the world from
 (seed, k): `--trials 1 --start k --seed S` replays it alone. The indices of the failed trials
-are printed at the end (and are "failed_trials" in --json).
+are printed at the end (and are "failed_trials" in --json). A robot placement that settles
+more than OUTLIER_MM or OUTLIER_DEG from its target is an outlier: each is listed with its
+trial (and "outliers" in --json), not only counted in the max.
 """
 
 from __future__ import annotations
@@ -26,6 +33,9 @@ import numpy as np
 Cell = tuple[int, int, int]
 FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
 MAX_HEIGHT = 3  # blocks per column
+OUTLIER_MM = 2.0  # a robot placement farther than this from its target is listed
+OUTLIER_DEG = 1.0  # a robot placement turned more than this from its target is listed
+SUCTION_SIZE = 4  # blocks of the structures a suction trial builds
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -53,6 +63,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="index of the first trial (default 0); --trials 1 --start N --seed S replays "
         "trial N of seed S",
     )
+    parser.add_argument(
+        "--gripper",
+        choices=("jaws", "suction"),
+        default="jaws",
+        help="the arm's end effector (default jaws); suction trials build whole 4-block "
+        "structures, corner cells included",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_run)
 
@@ -64,6 +81,7 @@ class Tally:
     successes: int = 0
     position_errors: list[float] = field(default_factory=list)  # metres, robot placements
     yaw_errors: list[float] = field(default_factory=list)  # radians
+    placement_trials: list[int] = field(default_factory=list)  # trial of each placement
     failures: list[str] = field(default_factory=list)
     sim_time: float = 0.0
     physics_wall: float = 0.0
@@ -76,7 +94,8 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--trials must be at least 1, got {args.trials}")
     if args.start < 0:
         raise CliError(f"--start must be at least 0, got {args.start}")
-    outcome = run_trials(args.trials, args.seed, progress=_stderr, start=args.start)
+    outcome = run_trials(args.trials, args.seed, progress=_stderr, start=args.start,
+                         gripper=args.gripper)
     if args.json:
         print(json.dumps(outcome.to_json(), indent=2))
     else:
@@ -99,6 +118,7 @@ def run_trials(
     seed: int,
     progress: Callable[[str], None] | None = None,
     start: int = 0,
+    gripper: str = "jaws",
 ) -> Outcome:
     """Run trials start .. start + trials - 1 on a fresh world; each draws from its own
     generator (trial_rng) and resets the world from (seed, trial)."""
@@ -106,17 +126,19 @@ def run_trials(
     from sim.hand import Hand
     from sim.world import World
 
-    world = World.load()
+    world = World.load(gripper=gripper)  # type: ignore[arg-type]
     tally = Tally()
     _time_physics(world, tally)
-    planner = PickPlace()
+    planner = PickPlace(gripper=gripper)  # type: ignore[arg-type]
+    trial_fn = run_trial if gripper == "jaws" else run_suction_trial
     hand = Hand(world)
     failed: list[int] = []
     began = time.perf_counter()
     for done, trial in enumerate(range(start, start + trials), 1):
         world.reset(seed * 100_003 + trial)
         first = len(tally.position_errors)
-        problem = run_trial(world, planner, hand, trial_rng(seed, trial), tally)
+        problem = trial_fn(world, planner, hand, trial_rng(seed, trial), tally)
+        tally.placement_trials += [trial] * (len(tally.position_errors) - first)
         if problem is None:
             tally.successes += 1
         else:
@@ -142,6 +164,8 @@ def run_trials(
         ik_solve_ms=tuple(planner.ik_stats.solve_ms),
         failures=tuple(tally.failures),
         failed_trials=tuple(failed),
+        placement_trials=tuple(tally.placement_trials),
+        gripper=gripper,
     )
 
 
@@ -158,9 +182,22 @@ class Outcome:
     ik_solve_ms: tuple[float, ...]
     failures: tuple[str, ...]
     failed_trials: tuple[int, ...] = ()  # indices of the trials that failed
+    placement_trials: tuple[int, ...] = ()  # the trial of each robot placement
+    gripper: str = "jaws"
+
+    @property
+    def outliers(self) -> list[dict[str, float | int]]:
+        """Robot placements beyond OUTLIER_MM or OUTLIER_DEG, with their trials."""
+        trials = self.placement_trials or (-1,) * len(self.position_errors_mm)
+        return [
+            {"trial": t, "position_error_mm": p, "yaw_error_deg": y}
+            for t, p, y in zip(trials, self.position_errors_mm, self.yaw_errors_deg, strict=True)
+            if p > OUTLIER_MM or y > OUTLIER_DEG
+        ]
 
     def to_json(self) -> dict[str, Any]:
-        """The report with the keys issue 4 lists, plus the indices of the failed trials."""
+        """The report with the keys issue 4 lists, plus the indices of the failed trials and
+        the outlying placements."""
         pos = _stats(self.position_errors_mm)
         yaw = _stats(self.yaw_errors_deg)
         ik = np.asarray(self.ik_solve_ms) if self.ik_solve_ms else np.array([np.nan])
@@ -172,6 +209,10 @@ class Outcome:
             "real_time_factor": self.physics_rtf,
             "ik_solve_ms": {"median": float(np.median(ik)), "p99": float(np.percentile(ik, 99))},
             "failed_trials": list(self.failed_trials),
+            "gripper": self.gripper,
+            "robot_placements": len(self.position_errors_mm),
+            "outlier_limits": {"position_error_mm": OUTLIER_MM, "yaw_error_deg": OUTLIER_DEG},
+            "outliers": self.outliers,
         }
 
 
@@ -237,6 +278,62 @@ def run_trial(
     return None
 
 
+def run_suction_trial(
+    world: Any, planner: Any, hand: Any, rng: np.random.Generator, tally: Tally
+) -> str | None:
+    """One suction trial: the robot builds a random 4-block structure from a random anchor in
+    a random buildable order; None on success or a one-line description of the failure."""
+    from planner.errors import PlannerError
+    from ppbr.blocks import canonical, enumerate_structures
+    from sim.errors import SimError
+    from sim.layout import WORKSPACE
+    from sim.perception import LatticeFrame, perceive
+
+    structures = enumerate_structures(SUCTION_SIZE)
+    shape = structures[int(rng.integers(len(structures)))]
+    order = build_order(shape, rng)
+    frame = LatticeFrame.on_table(
+        rng.uniform(*WORKSPACE.x), rng.uniform(*WORKSPACE.y), rng.uniform(-math.pi, math.pi)
+    )
+    cells: set[Cell] = set()
+    for cell in order:
+        pos, yaw = frame.cell_to_world(cell)
+        try:
+            result = planner.place_block(world, world.next_block("robot"), pos, yaw)
+        except (PlannerError, SimError) as exc:
+            return f"robot at {cell} of {shape}: {type(exc).__name__}: {exc}"
+        tally.position_errors.append(result.position_error)
+        tally.yaw_errors.append(result.yaw_error)
+        cells.add(cell)
+        seen = perceive(world, near=np.asarray(frame.origin))
+        if seen.faults:
+            return f"after robot at {cell} of {shape}: perception faults {seen.faults}"
+        if seen.state != canonical(cells):
+            return f"after robot at {cell}: perceived {seen.state}, expected {canonical(cells)}"
+    return None
+
+
+def build_order(shape: tuple[Cell, ...], rng: np.random.Generator) -> list[Cell]:
+    """A random order of the cells in which every cell is supported when placed and touches
+    the cells before it (the first on the table)."""
+    remaining, order = set(shape), []
+    while remaining:
+        placed = set(order)
+        options = sorted(
+            c for c in remaining
+            if (c[2] == 0 or (c[0], c[1], c[2] - 1) in placed)
+            and (not placed or any(_adjacent(c, p) for p in placed))
+        )
+        cell = options[int(rng.integers(len(options)))]
+        order.append(cell)
+        remaining.remove(cell)
+    return order
+
+
+def _adjacent(a: Cell, b: Cell) -> bool:
+    return sum(abs(i - j) for i, j in zip(a, b, strict=True)) == 1
+
+
 def _pick_cell(
     cells: set[Cell], kind: str, who: str, frame: Any, rng: np.random.Generator
 ) -> Cell | None:
@@ -270,6 +367,7 @@ def _print_table(outcome: Outcome) -> None:
     report = outcome.to_json()
     pos, yaw, ik = report["position_error_mm"], report["yaw_error_deg"], report["ik_solve_ms"]
     lines = [
+        f"gripper             {outcome.gripper}",
         f"trials              {outcome.trials}",
         f"success rate        {report['success_rate'] * 100:.1f} %",
         f"robot placements    {len(outcome.position_errors_mm)}",
@@ -282,4 +380,11 @@ def _print_table(outcome: Outcome) -> None:
     lines += [f"failed: {failure}" for failure in outcome.failures]
     failed = ", ".join(str(t) for t in outcome.failed_trials) or "none"
     lines.append(f"failed trials       {failed}")
+    outliers = outcome.outliers
+    lines.append(f"outliers            {len(outliers)} beyond {OUTLIER_MM} mm or {OUTLIER_DEG} deg"
+                 + ("" if outliers else " (none)"))
+    lines += [
+        f"  trial {o['trial']}: {o['position_error_mm']:.2f} mm, {o['yaw_error_deg']:.2f} deg"
+        for o in outliers
+    ]
     print("\n".join(lines))
