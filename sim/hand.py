@@ -16,6 +16,7 @@ from ppbr.blocks import Cell
 from sim.angles import fold_quarter, upright, yaw_quat
 from sim.errors import HandError, PlacementFailed
 from sim.layout import TABLE_BOUNDS, TABLE_Z
+from sim.motor_noise import NO_ERROR, MotorNoise, ReleaseError
 from sim.perception import LatticeFrame
 from sim.profile import min_jerk
 from sim.world import SettleResult, World
@@ -66,14 +67,30 @@ class Placement:
     yaw_error_deg: float
     """Yaw difference modulo 90° (degrees, absolute)."""
     settled: bool
+    aimed_pos: np.ndarray | None = None
+    """Where the hand's motor noise sent the release (the target itself without noise)."""
+    aimed_yaw: float | None = None
+    sloppy: bool = False
+    """Whether the release was a sloppy drop (see `MotorNoise`)."""
 
 
 class Hand:
     """The human's hand in one world: place its cubes at poses or at lattice cells."""
 
-    def __init__(self, world: World, config: HandConfig | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        config: HandConfig | None = None,
+        *,
+        noise: MotorNoise | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
         self.world = world
         self.config = config or HandConfig()
+        self.noise = noise or MotorNoise()
+        if not self.noise.is_zero and rng is None:
+            raise HandError("a noisy hand needs a seeded generator (rng=...)")
+        self.rng = rng
         model = world.model
         body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HAND_BODY)
         if body < 0 or model.body_mocapid[body] < 0:
@@ -119,14 +136,27 @@ class Hand:
         placement is never exact) moves the release point away from it by that much, so the
         cube does not push it. Raises `HandError` for a block that is not the human's or when
         the hand holds another one, and `PlacementFailed` when the cube comes to rest more
-        than `config.max_error` from its target.
+        than `config.max_error` from where it was aimed.
+
+        With motor noise (`Hand(..., noise=MotorNoise(...), rng=...)`) the release is aimed at
+        the target moved by one drawn `ReleaseError` (and dropped from higher when sloppy);
+        the errors reported are from the intended target, and a noisy placement is never a
+        `PlacementFailed` for the noise it was asked for: perception judges it.
         """
         target_pos = np.asarray(target_pos, dtype=float)
-        release = self._clear_of_neighbours(block_id, target_pos, target_yaw)
-        release[2] += self.config.release_gap
-        self.carry(block_id, release, target_yaw)
+        miss = self._draw()
+        aimed, aimed_yaw = target_pos + miss.offset, target_yaw + miss.yaw
+        release = self._clear_of_neighbours(block_id, aimed, aimed_yaw)
+        release[2] += self.config.release_gap + miss.drop
+        self.carry(block_id, release, aimed_yaw)
         settled = self.release().settled
-        return self._result(block_id, target_pos, target_yaw, settled)
+        return self._result(block_id, target_pos, target_yaw, settled, aimed, aimed_yaw, miss)
+
+    def _draw(self) -> ReleaseError:
+        """This placement's motor error (none, without drawing, for zero noise)."""
+        if self.noise.is_zero or self.rng is None:
+            return NO_ERROR
+        return self.noise.draw(self.rng)
 
     def carry(self, block_id: str, cube_pos: np.ndarray, cube_yaw: float) -> None:
         """Take a human cube (unless held already) and hold it still at a pose, in the air.
@@ -293,7 +323,8 @@ class Hand:
         self._move_to(hand_pos + (cube_pos - pos), hand_yaw + fold_quarter(cube_yaw - yaw))
 
     def _result(
-        self, block_id: str, target_pos: np.ndarray, target_yaw: float, settled: bool
+        self, block_id: str, target_pos: np.ndarray, target_yaw: float, settled: bool,
+        aimed_pos: np.ndarray, aimed_yaw: float, miss: ReleaseError,
     ) -> Placement:
         pos, quat = self.world.block_pose(block_id)
         _, yaw = upright(quat)
@@ -307,10 +338,15 @@ class Hand:
             position_error=error,
             yaw_error_deg=abs(float(np.degrees(fold_quarter(yaw - target_yaw)))),
             settled=settled,
+            aimed_pos=aimed_pos,
+            aimed_yaw=aimed_yaw,
+            sloppy=miss.sloppy,
         )
-        if error > self.config.max_error:
+        from_aim = float(np.linalg.norm(pos - aimed_pos))
+        if from_aim > self.config.max_error and not miss.sloppy:
             raise PlacementFailed(
-                f"{block_id} came to rest {error * 1000:.1f} mm from its target {target_pos}"
+                f"{block_id} came to rest {from_aim * 1000:.1f} mm from where it was aimed "
+                f"{aimed_pos} (target {target_pos})"
             )
         return placement
 
