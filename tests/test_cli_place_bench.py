@@ -12,7 +12,7 @@ from scenarios.commands.bench import SUITES
 
 PLACE_KEYS = {
     "trials", "success_rate", "position_error_mm", "yaw_error_deg", "real_time_factor",
-    "ik_solve_ms", "failed_trials",
+    "ik_solve_ms", "failed_trials", "gripper", "outlier_limits", "outliers", "robot_placements",
 }  # fmt: skip
 
 
