@@ -16,6 +16,7 @@ from scenarios.observers import ProgressFn, ProgressObserver, RecordingObserver,
 from scenarios.records import EpisodeResult, EpisodeSetup
 from scenarios.scenario import Scenario
 from scenarios.worlds.physical import PhysicalWorld
+from sim.layout import GRIPPERS, Gripper
 
 
 def setup_of(scenario: Scenario) -> EpisodeSetup:
@@ -36,7 +37,15 @@ def setup_of(scenario: Scenario) -> EpisodeSetup:
 def physical_world(scenario: Scenario) -> PhysicalWorld:
     """The scenario's physical world: its seed and its anchor."""
     anchor = scenario.anchor_pose()
-    return PhysicalWorld(scenario.seed, (anchor.x, anchor.y), math.radians(anchor.yaw_deg))
+    return PhysicalWorld(scenario.seed, (anchor.x, anchor.y), math.radians(anchor.yaw_deg),
+                         gripper=_gripper(scenario.gripper))
+
+
+def _gripper(name: str) -> Gripper:
+    for gripper in GRIPPERS:
+        if gripper == name:
+            return gripper
+    raise ValueError(f"unknown gripper {name!r}; choose from {GRIPPERS}")
 
 
 def run_episode(

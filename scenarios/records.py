@@ -99,6 +99,7 @@ class EpisodeResult:
     seed: int | None = None  # physical: the world's seed (anchor, supply jitter)
     anchor: dict[str, float] | None = None
     robot_placer: str | None = None
+    gripper: str | None = None  # physical: the robot's end effector, "jaws" or "suction"
     files: dict[str, str] = field(default_factory=dict)
     mujoco_warnings: dict[str, int] = field(default_factory=dict)
 

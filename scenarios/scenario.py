@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ppbr.policies import HUMANS, ROBOTS
-from sim.layout import WORKSPACE
+from sim.layout import GRIPPERS, WORKSPACE
 
 CONVENTIONS: tuple[str, ...] = ("paper", "consistent")
 
@@ -44,6 +44,7 @@ _KNOWN_KEYS: frozenset[str] = frozenset(
         "robot_options",
         "anchor",
         "seed",
+        "gripper",
     }
 )
 
@@ -83,6 +84,9 @@ class Scenario:
     source: str = "<memory>"
     robots: tuple[str, ...] = ()
     """Robots `ppbr-sim run` plays side by side when the command line names none."""
+    gripper: str = "jaws"
+    """The robot's end effector: "jaws" (parallel, friction grasp) or "suction" (vacuum cup:
+    places corner cells too)."""
 
     def run_robots(self) -> tuple[str, ...]:
         """The robots to run by default: `robots` if the file lists them, else `robot`."""
@@ -116,6 +120,7 @@ class Scenario:
         seed: int | None = None,
         human: str | None = None,
         true_goal: str | None = None,
+        gripper: str | None = None,
     ) -> Scenario:
         """A copy with command-line overrides, validated like the file's own fields.
 
@@ -128,6 +133,8 @@ class Scenario:
             changes["human"] = _choice(human, HUMANS, self.source, "human")
         if seed is not None:
             changes["seed"] = _integer(seed, self.source, "seed")
+        if gripper is not None:
+            changes["gripper"] = _choice(gripper, GRIPPERS, self.source, "gripper")
         if true_goal is not None:
             if true_goal not in self.goals:
                 raise ScenarioError(
@@ -243,6 +250,7 @@ def from_dict(
         robot_options=_table(raw.get("robot_options", {}), source, "robot_options"),
         source=source,
         robots=_robot_list(raw.get("robots", []), source),
+        gripper=_choice(raw.get("gripper", "jaws"), GRIPPERS, source, "gripper"),
     )
 
 

@@ -4,6 +4,7 @@ table, the build workspace and the cube edge, for the physics and the scenario f
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -30,3 +31,7 @@ WORKSPACE = Bounds(x=(0.35, 0.65), y=(-0.15, 0.15))
 STRUCTURE_BOUNDS = Bounds(x=(0.20, 0.80), y=(-0.30, 0.30))
 """Where any block of a structure may be: the workspace plus three cells on every side."""
 TABLE_BOUNDS = Bounds(x=(-0.30, 1.10), y=(-0.60, 0.60))
+
+Gripper = Literal["jaws", "suction"]
+"""The arm's end effectors: parallel jaws (friction grasp) or a vacuum cup (adhesion)."""
+GRIPPERS: tuple[Gripper, ...] = get_args(Gripper)

@@ -14,15 +14,13 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Literal, get_args
 
 import mujoco
 import numpy as np
 
 from sim.errors import SceneError
+from sim.layout import GRIPPERS, Gripper
 
-Gripper = Literal["jaws", "suction"]
-GRIPPERS: tuple[Gripper, ...] = get_args(Gripper)
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SCENE_PATH = ASSETS / "scene.xml"
 ARM_PATH = ASSETS / "arm.xml"

@@ -47,6 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--out", type=Path, default=None, metavar="DIR",
         help="output directory (default: out/<scenario>)",
     )
+    parser.add_argument(
+        "--gripper", choices=("jaws", "suction"), default=None,
+        help="the robot's end effector (default: the scenario's, else jaws); suction also "
+        "places cells with neighbours across both horizontal axes",
+    )
     parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -116,7 +121,7 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--workers must be at least 1, got {args.workers}")
     try:
         base = load(args.scenario)
-        base = base.with_overrides(prior=args.prior, seed=args.seed)
+        base = base.with_overrides(prior=args.prior, seed=args.seed, gripper=args.gripper)
     except ScenarioError as exc:
         raise CliError(str(exc)) from exc
     robots = _robots(args, base.run_robots())

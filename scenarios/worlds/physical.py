@@ -9,6 +9,7 @@ can place.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -21,6 +22,7 @@ from scenarios.worlds.base import Perceived, PlacementPlan, TickFn, WorldInfo
 if TYPE_CHECKING:  # the annotations only: mujoco loads when an episode begins
     from planner.pick_place import PickPlace
     from sim.hand import Hand
+    from sim.layout import Gripper
     from sim.perception import LatticeFrame
     from sim.world import Owner, World
 
@@ -32,14 +34,26 @@ TIE_ROUNDING_M = 1e-3
 noise in the lattice frame never breaks a tie between symmetric cells."""
 
 
-def choose_cell(frame: LatticeFrame, structure: frozenset[Cell], successor: Canonical) -> Cell:
-    """The cell that realises a quotient action: inside the structure bounds, nearest the
-    workspace centre (ties by the cell itself)."""
+def choose_cell(
+    frame: LatticeFrame,
+    structure: frozenset[Cell],
+    successor: Canonical,
+    refuse: Callable[[Cell], str | None] | None = None,
+) -> Cell:
+    """The cell that realises a quotient action: one `refuse` has no reason against (the
+    actor can place it), inside the structure bounds, nearest the workspace centre (ties by
+    the cell itself). Raises `UnreachableTarget` when every realizing cell is refused."""
+    from planner.errors import UnreachableTarget
     from sim.layout import STRUCTURE_BOUNDS, WORKSPACE
 
     cells = realizing_cells(structure, successor)
     if not cells:
         raise NotOnePlacement(f"{list(successor)} is not one placement from {sorted(structure)}")
+    if refuse is not None:
+        reasons = {c: refuse(c) for c in cells}
+        cells = [c for c in cells if reasons[c] is None]
+        if not cells:
+            raise UnreachableTarget("; ".join(str(r) for r in reasons.values()))
     centre = np.array([np.mean(WORKSPACE.x), np.mean(WORKSPACE.y)])
     inside = [c for c in cells if STRUCTURE_BOUNDS.contains(frame.cell_to_world(c)[0])]
     digits = round(-math.log10(TIE_ROUNDING_M))
@@ -77,8 +91,15 @@ class PhysicalWorld:
 
     kind = "physical"
 
-    def __init__(self, seed: int, anchor_xy: tuple[float, float], anchor_yaw: float) -> None:
+    def __init__(
+        self,
+        seed: int,
+        anchor_xy: tuple[float, float],
+        anchor_yaw: float,
+        gripper: Gripper = "jaws",
+    ) -> None:
         self.seed = seed
+        self.gripper: Gripper = gripper
         self.anchor_xy = (float(anchor_xy[0]), float(anchor_xy[1]))
         self.anchor_yaw = float(anchor_yaw)
         self.frame: LatticeFrame | None = None
@@ -98,12 +119,12 @@ class PhysicalWorld:
 
         if start:
             raise ValueError("the physical world starts from the empty table")
-        physics = World.load()
+        physics = World.load(gripper=self.gripper)
         physics.reset(self.seed)
         if on_tick is not None and tick_hz:
             every = max(1, round(1.0 / (tick_hz * physics.timestep)))
             physics.add_listener(on_tick, every)
-        self._scene = _Scene(physics, Hand(physics), PickPlace())
+        self._scene = _Scene(physics, Hand(physics), PickPlace(gripper=self.gripper))
         anchor = (*self.anchor_xy, self.anchor_yaw)
         return WorldInfo(self.kind, physics=physics, seed=self.seed, anchor=anchor)
 
@@ -118,8 +139,16 @@ class PhysicalWorld:
         if self.frame is None or not self.structure:
             cell: Cell = (0, 0, 0)
         else:
-            cell = choose_cell(self.frame, self.structure, action.successor)
+            refuse = self._refuse if actor == "robot" else None
+            cell = choose_cell(self.frame, self.structure, action.successor, refuse)
         return PlacementPlan(actor, action, self.scene.physics.next_block(owner), cell)
+
+    def _refuse(self, cell: Cell) -> str | None:
+        """Why the robot's gripper cannot place a cell of the perceived structure, if it can't."""
+        from planner.reach import placeable
+
+        why = placeable(self.gripper, self.structure, cell)
+        return None if why is None else f"{self.gripper}: {why}"
 
     def execute(self, plan: PlacementPlan) -> float | None:
         assert plan.block is not None and plan.cell is not None
@@ -159,6 +188,7 @@ class PhysicalWorld:
                 "seed": self.seed,
                 "anchor": {"x": x, "y": y, "yaw_deg": math.degrees(self.anchor_yaw)},
                 "robot_placer": "planner",
+                "gripper": self.gripper,
                 "mujoco_warnings": warnings,
             },
         )
