@@ -224,3 +224,20 @@ def test_physical_world_pettingzoo_checks_and_render() -> None:
     frame = env.render()
     assert frame.shape == (480, 640, 3) and frame.std() > 5  # the scene, not a blank buffer
     env.close()
+
+
+def test_q_learning_example_learns_the_corrigible_completion() -> None:
+    """The example's learner, briefly trained on T/L, completes T and L as PPBR does."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "q_learning.py"
+    spec = importlib.util.spec_from_file_location("q_learning_example", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    result = module.train("corrigibility", module.Settings(episodes=200, eval_every=50,
+                                                           eval_seeds=60))
+    assert result["q_learning"]["success_rate"] == result["ppbr"] == 1.0
+    assert result["ioc"] < 0.95  # IOC completes L when the goal is T

@@ -57,6 +57,7 @@ class Episode:
 
     true_goal: str
     state: Canonical = ()
+    options: tuple[Action, ...] = ()  # actions(state), kept with the state (asked often)
     turn: str = "human"
     history: list[tuple[int, int]] = field(default_factory=list)
     labels: list[tuple[str, str | None]] = field(default_factory=list)
@@ -102,7 +103,8 @@ class BlockGame:
         self.world.begin((), None, None)
         self._ended = False
         self.robot_model = self.make_robot(cfg.scenario.robot, truth)
-        self.episode = Episode(true_goal=truth, belief=dict(self.robot_model.belief))
+        self.episode = Episode(true_goal=truth, options=actions(()),
+                               belief=dict(self.robot_model.belief))
         self.robot_rng = np.random.default_rng(SHADOW_SEED)
 
     def make_robot(self, name: str, true_goal: str) -> Robot:
@@ -145,7 +147,7 @@ class BlockGame:
             return ()
         if agent == "robot" and ep.must_abstain:
             return ()
-        return actions(ep.state)
+        return ep.options
 
     def mask(self, agent: str) -> np.ndarray:
         """1 for each index `agent` may play now (the robot may always abstain on its turn)."""
@@ -225,7 +227,7 @@ class BlockGame:
             ep.turn = "human"
             return self._after(0.0)
         action = self.legal(agent)[index]
-        before = ep.state
+        before, before_options = ep.state, ep.options
         try:
             assert self.world is not None
             plan = self.world.plan(agent, action, before)
@@ -243,10 +245,10 @@ class BlockGame:
         perceived = action_for_successor(before, after)
         goal = self.config.forms[self.config.goals.index(ep.true_goal)]
         reward = float(placement_reward(before, after, goal))
-        ep.state = after
+        ep.state, ep.options = after, actions(after)
         index_seen = NOT_ONE_PLACEMENT
         if perceived is not None:
-            index_seen = [a.successor for a in actions(before)].index(perceived.successor)
+            index_seen = [a.successor for a in before_options].index(perceived.successor)
         ep.history.append((ACTOR_ID[agent], index_seen))
         ep.labels.append((agent, perceived.label if perceived else None))
         ep.done = len(after) >= self.config.size
