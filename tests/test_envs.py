@@ -241,3 +241,55 @@ def test_q_learning_example_learns_the_corrigible_completion() -> None:
                                                            eval_seeds=60))
     assert result["q_learning"]["success_rate"] == result["ppbr"] == 1.0
     assert result["ioc"] < 0.95  # IOC completes L when the goal is T
+
+
+class _SlippingWorld:
+    """A symbolic world whose human's second placement lands as two blocks (not one
+    placement), or, with `fault`, whose perception then reports a toppled block."""
+
+    kind = "symbolic"
+
+    def __init__(self, fault: bool) -> None:
+        from scenarios.worlds import SymbolicWorld
+
+        self.inner, self.fault, self.human_turns = SymbolicWorld(), fault, 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def execute(self, plan: Any) -> None:
+        self.inner.execute(plan)
+        if plan.actor == "human":
+            self.human_turns += 1
+            if self.human_turns == 2 and not self.fault:
+                self.inner.state = actions(self.inner.state)[0].successor  # one block more
+
+    def perceive(self) -> Any:
+        from scenarios.worlds.base import Perceived
+
+        if self.fault and self.human_turns == 2:
+            return Perceived(None, (("h1", "toppled"),))
+        return self.inner.perceive()
+
+
+@pytest.mark.parametrize("fault", [False, True])
+def test_a_change_that_is_not_one_placement_and_a_perception_fault(
+        fault: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    from scenarios.envs.game import BlockGame
+
+    monkeypatch.setattr(BlockGame, "_make_world", lambda self, seed: _SlippingWorld(fault))
+    env = blocks_v0.raw_env(scenario="literal-human", goals=["n5-3", "n5-7"], true_goal="n5-3")
+    env.reset(seed=0)
+    for _ in range(3):  # human, robot, human (its slip)
+        env.step(0)
+    robot_obs = env.observe("robot")
+    if fault:
+        assert all(env.truncations.values()) and "toppled" in env.infos["robot"]["fault"]
+        assert not robot_obs["action_mask"].any()
+        return
+    assert env.agent_selection == "robot" and env.infos["robot"]["must_abstain"]
+    assert np.flatnonzero(robot_obs["action_mask"]).tolist() == [env.game.abstain]
+    assert robot_obs["history"][2].tolist() == [0, -1]  # the human's, not one placement
+    assert RobotAgent.for_env(env)(robot_obs, env.infos["robot"]) == env.game.abstain
+    env.step(env.game.abstain)
+    assert env.agent_selection == "human" and len(env.game.episode.state) == 4

@@ -94,7 +94,14 @@ def _loop_episodes(episodes: int, truths: list[str]) -> int:
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Time everything; print a table unless args.json; return the JSON-able result."""
-    from scenarios.envs import blocks_v0
+    try:
+        from scenarios.envs import blocks_v0
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("pettingzoo", "gymnasium"):
+            raise
+        from scenarios.commands.parsing import CliError
+
+        raise CliError(f"the envs benchmark needs {exc.name}: pip install -e '.[envs]'") from exc
 
     repeat = getattr(args, "repeat", None) or 3
     n = SYMBOLIC_EPISODES

@@ -42,6 +42,14 @@ SHADOW_SEED = 0x5AD0
 unused choice of action does), and it must not consume the players' draws."""
 
 
+class _Fault(Exception):
+    """Perception could not read the structure."""
+
+
+CAUGHT: tuple[type[BaseException], ...] = (*FAULTS, _Fault)
+"""A world failure the environments turn into a truncated episode (the loop's `fault`)."""
+
+
 @dataclass(frozen=True)
 class Outcome:
     """What one turn did."""
@@ -236,7 +244,7 @@ class BlockGame:
             if not seen.ok:
                 raise _Fault("perception faults: "
                              + ", ".join(f"{b}: {f}" for b, f in sorted(seen.faults)))
-        except (*FAULTS, _Fault) as exc:
+        except CAUGHT as exc:
             ep.fault = f"{type(exc).__name__}: {exc}"
             self.end_world()
             return Outcome(0.0, False, ep.fault)
@@ -294,7 +302,3 @@ class BlockGame:
             self._camera.close()
             self._camera = self._camera_model = None
         self.close_world()
-
-
-class _Fault(Exception):
-    """Perception could not read the structure."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from gymnasium import spaces
 
 from scenarios.envs.config import EnvConfig
@@ -17,10 +18,10 @@ def observation_space(config: EnvConfig, agent: str) -> spaces.Dict:
     holds its goal (one-hot over the goal set)."""
     n = config.size
     parts: dict[str, spaces.Space] = {
-        "observation": spaces.Box(0, 1, (n, n, n), dtype="int8"),
-        "history": spaces.Box(-1, config.max_actions, (n, 2), dtype="int16"),
-        "action_mask": spaces.Box(0, 1, (config.max_actions + 1,), dtype="int8"),
+        "observation": spaces.Box(0, 1, (n, n, n), dtype=np.int8),
+        "history": spaces.Box(-1, config.max_actions, (n, 2), dtype=np.int16),
+        "action_mask": spaces.Box(0, 1, (config.max_actions + 1,), dtype=np.int8),
     }
     if agent == "human":
-        parts["goal"] = spaces.Box(0, 1, (len(config.goals),), dtype="int8")
+        parts["goal"] = spaces.Box(0, 1, (len(config.goals),), dtype=np.int8)
     return spaces.Dict(parts)
