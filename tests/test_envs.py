@@ -156,6 +156,13 @@ def test_true_goal_drawn_from_the_prior_and_overrides_validated() -> None:
         drawn.append(env.game.episode.true_goal)
     share = drawn.count("T") / len(drawn)
     assert abs(share - 0.2) < 0.06  # 3 standard deviations of 400 draws at p = 0.2
+    from dataclasses import replace
+
+    from scenarios.scenario import load
+
+    for name in ("corrigibility", "four-goals", "literal-human"):  # every field passes through
+        plain = make_config(name).scenario
+        assert replace(plain, source="") == replace(load(name), source="")
     config = make_config("corrigibility", goals=["T", "L", "I-standing"])
     assert config.sample_goal is False and config.scenario.prior == pytest.approx((1 / 3,) * 3)
     with pytest.raises(ScenarioError, match="unknown field 'gripper'"):

@@ -8,13 +8,14 @@ the uniform prior, and without `true_goal` (when the file's is not among them) d
 
 from __future__ import annotations
 
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
 from ppbr.blocks import Canonical, actions, enumerate_structures, goal_set
-from scenarios.scenario import Scenario, ScenarioError, from_dict, load
+from scenarios.scenario import Scenario, ScenarioError, from_dict, load, scenario_path
 
 WORLDS: tuple[str, ...] = ("symbolic", "physical")
 
@@ -88,11 +89,17 @@ def make_config(
     world: str = "symbolic",
     **overrides: Any,
 ) -> EnvConfig:
-    """The configuration of a scenario (shipped name, path, or Scenario) with overrides."""
-    base = load(scenario) if isinstance(scenario, str) else scenario
+    """The configuration of a scenario (shipped name, path, or Scenario) with overrides.
+
+    A named file's own table is the base, so every field it has passes through to the
+    validated Scenario (and so to the worlds), including fields this module does not know."""
     if world not in WORLDS:
         raise ScenarioError(f"world must be one of {', '.join(WORLDS)}, got {world!r}")
-    raw = _raw(base)
+    if isinstance(scenario, str):
+        base = load(scenario)  # validates the file alone first: its errors name the file
+        raw = tomllib.loads(scenario_path(scenario).read_text(encoding="utf-8"))
+    else:
+        base, raw = scenario, _raw(scenario)
     changes = dict(overrides)
     if "goals" in changes:
         goals = changes["goals"]
