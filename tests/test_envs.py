@@ -300,3 +300,12 @@ def test_a_change_that_is_not_one_placement_and_a_perception_fault(
     assert RobotAgent.for_env(env)(robot_obs, env.infos["robot"]) == env.game.abstain
     env.step(env.game.abstain)
     assert env.agent_selection == "human" and len(env.game.episode.state) == 4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", [ROBOT_ID, HUMAN_ID])
+def test_gymnasium_check_env_physical(env_id: str) -> None:
+    env = gymnasium.make(env_id, scenario="corrigibility", world="physical",
+                         render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.close()

@@ -76,7 +76,8 @@ class raw_env(AECEnv):  # lower case: PettingZoo's module convention
         return self._action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
-        """A new episode; `seed` seeds the true goal's draw and the physical world."""
+        """A new episode; `seed` seeds the true goal's draw and is the physical world's seed
+        (an unseeded reset draws one from the generator the last seed started)."""
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             self._seed = int(seed)

@@ -37,6 +37,8 @@ NOT_ONE_PLACEMENT = -1
 """History entry for a placement whose perceived change was not one placement."""
 EMPTY = -1
 """History padding and observation filler for what has not happened."""
+WORLD_SEEDS = 2**31
+"""Physical world seeds drawn for unseeded resets lie in [0, WORLD_SEEDS)."""
 SHADOW_SEED = 0x5AD0
 """The belief tracker's own random source: its belief never depends on a draw (only its
 unused choice of action does), and it must not consume the players' draws."""
@@ -101,12 +103,15 @@ class BlockGame:
     # ------------------------------------------------------------ episode
 
     def reset(self, rng: np.random.Generator, world_seed: int | None) -> None:
-        """A new episode: the true goal (drawn from the prior if configured) and the world."""
+        """A new episode: the true goal (drawn from the prior if configured) and the world,
+        whose seed (supply jitter, a random anchor) is `world_seed` or drawn from `rng`."""
         cfg = self.config
         truth = cfg.scenario.true_goal
         if cfg.sample_goal:
             truth = cfg.goals[int(rng.choice(len(cfg.goals), p=np.array(cfg.scenario.prior)))]
         self.close_world()
+        if world_seed is None and cfg.world == "physical":  # an unseeded reset: a fresh scene
+            world_seed = int(rng.integers(WORLD_SEEDS))
         self.world = self._make_world(world_seed)
         self.world.begin((), None, None)
         self._ended = False

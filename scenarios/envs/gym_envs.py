@@ -9,9 +9,9 @@
   is that robot's belief b_t.
 
 Both are seeded through `reset(seed=...)`: the true goal's draw (when it is drawn from the
-prior), the model's draws and the physical world's seed. A masked action index ends the
-episode truncated, with `info["invalid_action"]` (the checkers sample unmasked actions; use
-`observation["action_mask"]`).
+prior), the model's draws and the physical world's seed (an unseeded reset draws one). A
+masked action index ends the episode truncated, with `info["invalid_action"]` (the checkers
+sample unmasked actions; use `observation["action_mask"]`).
 """
 
 from __future__ import annotations
