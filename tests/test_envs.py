@@ -165,8 +165,11 @@ def test_true_goal_drawn_from_the_prior_and_overrides_validated() -> None:
         assert replace(plain, source="") == replace(load(name), source="")
     config = make_config("corrigibility", goals=["T", "L", "I-standing"])
     assert config.sample_goal is False and config.scenario.prior == pytest.approx((1 / 3,) * 3)
-    with pytest.raises(ScenarioError, match="unknown field 'gripper'"):
+    with pytest.raises(ScenarioError, match="unknown field 'grip'"):
+        make_config("corrigibility", grip="jaws")
+    with pytest.raises(ScenarioError, match="field 'gripper': unknown value 0.1"):
         make_config("corrigibility", gripper=0.1)
+    assert make_config("corrigibility", gripper="suction").scenario.gripper == "suction"
     with pytest.raises(ScenarioError, match="true_goal"):
         make_config("corrigibility", true_goal="O-standing")
     with pytest.raises(ScenarioError, match="world"):

@@ -76,7 +76,7 @@ class _OnePlayerEnv(gymnasium.Env):
         obs, info = self._obs()
         return obs, reward, outcome.done, outcome.fault is not None, info
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             return None
         return self.game.render_rgb()
