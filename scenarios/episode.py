@@ -12,7 +12,13 @@ from pathlib import Path
 from typing import Any
 
 from scenarios.loop import play
-from scenarios.observers import ProgressFn, ProgressObserver, RecordingObserver, VideoObserver
+from scenarios.observers import (
+    DEFAULT_RECORD_HZ,
+    ProgressFn,
+    ProgressObserver,
+    RecordingObserver,
+    VideoObserver,
+)
 from scenarios.records import EpisodeResult, EpisodeSetup
 from scenarios.scenario import Scenario
 
@@ -47,14 +53,19 @@ def run_episode(
     video_path: str | Path | None = None,
     progress: ProgressFn | None = None,
     policy_seed: int | tuple[int, ...] | None = None,
+    record_hz: float = DEFAULT_RECORD_HZ,
 ) -> EpisodeResult:
-    """Play one scenario in physics, with the outputs asked for (never raises for faults)."""
+    """Play one scenario in physics, with the outputs asked for (never raises for faults).
+
+    `record_hz`: body poses per simulated second in the recording.
+    """
     observers: list[Any] = []
     video = VideoObserver(video_path) if video_path is not None else None
     if video is not None:
         observers.append(video)  # first: the recorder reuses its frames
     if rrd_path is not None:
-        observers.append(RecordingObserver(rrd_path, video.last_frame if video else None))
+        observers.append(RecordingObserver(rrd_path, video.last_frame if video else None,
+                                           tick_hz=record_hz))
     if progress is not None:
         observers.append(ProgressObserver(progress))
     seed = scenario.seed if policy_seed is None else policy_seed

@@ -3,7 +3,6 @@ progress line. Each one keeps its own state and sees the episode only through ev
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,9 @@ from scenarios.events import (
 )
 from scenarios.records import EpisodeResult, EpisodeSetup
 
+VIDEO_FPS = 30
+"""The video's frame rate (as `scenarios.video.FPS`, not imported here: that loads mujoco)."""
+
 ProgressFn = Callable[[int, int, str], None]
 """progress(blocks placed, blocks in all, text)."""
 
@@ -32,10 +34,6 @@ ROBOT_LABELS: dict[str, str] = {
     "prior-only": "prior-only",
 }
 
-IMAGE_EVERY_STEPS = 500
-"""A camera image in the recording every this many physics steps (1 s at the 2 ms step)."""
-CAMERA_IMAGE_SIZE = (320, 240)
-"""The recording's camera images when there is no video to reuse frames from."""
 HOLD_DECISION_S = 1.0
 """Video seconds held on the robot's decision, so a viewer can read it."""
 HOLD_PLACEMENT_S = 0.8
@@ -57,17 +55,47 @@ def _turn_text(actor: str, label: str | None) -> str:
     return f"{actor}: {label or 'abstains'}"
 
 
+DEFAULT_RECORD_HZ = 60.0
+"""Body poses in the recording per simulated second (smooth in the viewer at a 30th of the
+rows of every 2 ms physics step)."""
+CAMERA_IMAGE_HZ = 5.0
+"""Camera images per simulated second, taken from the video's frames when a video is made
+(a recording alone has no camera view: its own offscreen renderer cost about half a bare
+episode's time, and the 3D scene view shows the same scene)."""
+SCENE_EYE = ((1.45, -0.95, 1.0), (0.42, 0.0, 0.15))
+"""The recording's 3D view: from the front right of the arm onto the table (as `front34`)."""
+
+
+def _status_text(state: tuple[tuple[int, int, int], ...], owners: dict, decision: str,
+                 outlines: list) -> str:
+    cells = ", ".join(f"{c} {owners.get(c, '?')}" for c in state) or "empty table"
+    fits = ", ".join(f"{o.name}{' (true)' if o.true else ''} {o.overlap}/{len(o.cells)}"
+                     for o in outlines)
+    return (f"**Symbolic state** ({len(state)} blocks): {cells}\n\n"
+            f"**Best fit per goal**: {fits}\n\n**Last decision**: {decision}")
+
+
 class RecordingObserver:
-    """Writes the episode's .rrd: body poses at every physics tick, events, beliefs, states."""
+    """Writes the episode's .rrd: body poses at `tick_hz`, events, beliefs, the structure.
 
-    tick_hz = math.inf  # every physics step
+    Each completed turn is checkpointed to the file, so a killed run keeps every completed
+    turn.
+    """
 
-    def __init__(self, path: str | Path, frames: Callable[[], np.ndarray | None] | None = None
-                 ) -> None:
+    def __init__(self, path: str | Path, frames: Callable[[], np.ndarray | None] | None = None,
+                 tick_hz: float = DEFAULT_RECORD_HZ) -> None:
+        if not tick_hz > 0:
+            raise ValueError(f"the recording rate must be positive, got {tick_hz} Hz")
         self.path = Path(path)
+        self.tick_hz = tick_hz
         self._frames = frames
         self._recorder: Any = None
-        self._camera: Any = None
+        self._physics: Any = None
+        self._setup: EpisodeSetup | None = None
+        self._forms: list[tuple[str, tuple[tuple[int, int, int], ...]]] = []
+        self._placed: dict[tuple[int, int, int], str] = {}  # physical cell -> who placed it
+        self._image_every = 1
+        self._decision = "none yet"
 
     def notify(self, event: Event) -> None:
         if isinstance(event, EpisodeStarted):
@@ -77,64 +105,95 @@ class RecordingObserver:
         if rec is None:
             return
         if isinstance(event, PhysicsTick):
-            rec.record_step(event.physics.data)
-            if rec.step_count % IMAGE_EVERY_STEPS == 1:
-                frame = self._frames() if self._frames is not None else None
+            rec.record_pose(event.physics.data)
+            if self._frames is not None and rec.sample_count % self._image_every == 0:
+                frame = self._frames()
                 if frame is not None:
                     rec.log_image(frame[::2, ::2])
-                elif self._camera is not None:
-                    rec.log_image(self._camera.render(event.physics.data))
-        elif isinstance(event, PlacementStarted):
+            return
+        self._sync()
+        if isinstance(event, PlacementStarted):
             rec.log_event(f"{event.actor} places {event.block} for {event.action!r} at cell "
                           f"{event.cell}")
         elif isinstance(event, DecisionMade):
             decision = event.decision
             rec.log_beliefs(decision.r1_posterior, decision.r3_posterior)
             reply = decision.action.label if decision.action else "abstain"
-            rec.log_event(f"robot belief {event.belief}; decides {reply}: {decision.reason}",
-                          "WARN" if decision.action is None else "INFO")
+            belief = ", ".join(f"b({g})={p:.2f}" for g, p in event.belief.items())
+            self._decision = f"robot ({belief}) decides **{reply}**: {decision.reason}"
+            rec.log_event(f"DECISION: robot belief {belief}; decides {reply}: "
+                          f"{decision.reason}", "WARN" if decision.action is None else "INFO")
         elif isinstance(event, PlacementDone):
-            record = event.record
-            if record.decision == "abstain":
-                rec.log_event(f"robot abstains: {record.reason}", "WARN")
-            rec.log_symbolic(event.state, f"after {_turn_text(record.actor, record.action)}")
+            self._turn_done(event)
         elif isinstance(event, FaultRaised):
             rec.log_event(f"{event.kind.upper()}: {event.type}: {event.message}", "ERROR")
+            rec.checkpoint()
         elif isinstance(event, EpisodeEnded):
             result = event.result
             rec.log_event(f"episode {outcome_text(result)}",
                           "INFO" if result.status == "ok" else "WARN")
 
+    def _sync(self) -> None:
+        """Events are logged at the physics' own time, with the poses of that moment."""
+        if self._physics is not None:
+            self._recorder.record_pose(self._physics.data)
+            self._recorder.set_time(self._physics.time)
+
+    def _turn_done(self, event: PlacementDone) -> None:
+        from ppbr.blocks.group import to_canonical
+
+        rec, record = self._recorder, event.record
+        if record.decision == "abstain":
+            rec.log_event(f"robot abstains: {record.reason}", "WARN")
+        if record.decision == "place" and record.cell is not None:
+            self._placed[tuple(record.cell)] = record.actor
+        owners: dict[tuple[int, int, int], str] = {}
+        if self._placed:
+            sigma = to_canonical(list(self._placed))
+            owners = {sigma.apply(c): a for c, a in self._placed.items()}
+        if set(owners) != set(event.state):  # perception saw other cells than were planned
+            owners = {tuple(c): owners.get(tuple(c), "unknown") for c in event.state}
+        outlines = rec.log_symbolic(owners, self._forms)
+        label = _turn_text(record.actor, record.action)
+        rec.log_status(_status_text(event.state, owners, self._decision, outlines)
+                       + f"\n\n**Last turn**: {label} ({record.decision})")
+        rec.checkpoint()
+
     def _start(self, event: EpisodeStarted) -> None:
+        from ppbr.blocks import goal_set
         from scenarios.recording import Recorder
-        from scenarios.video import Camera, VideoError
 
         s = event.setup
+        self._setup, self._physics = s, event.physics
+        names, forms = goal_set(s.goals)
+        self._forms = list(zip(names, forms, strict=True))
         model = event.physics.model
-        self._recorder = Recorder(self.path, model, recording_id=f"{s.name}-{s.robot}-{event.seed}",
-                                  goals=s.goals)
-        self._recorder.log_event(
-            f"scenario {s.name}: robot {s.robot}, human {s.human}, true goal {s.true_goal}, "
-            f"prior {s.prior}, seed {event.seed}")
-        if self._frames is None:
-            try:
-                self._camera = Camera(model, "front34", *CAMERA_IMAGE_SIZE)
-            except VideoError as exc:
-                self._recorder.log_event(f"no camera images in this recording: {exc}", "WARN")
+        rec = self._recorder = Recorder(
+            self.path, model, recording_id=f"{s.name}-{s.robot}-{event.seed}", goals=names,
+            true_goal=s.true_goal, scene_eye=SCENE_EYE, camera=self._frames is not None)
+        self._image_every = max(1, round(self.tick_hz / CAMERA_IMAGE_HZ))
+        rec.record_pose(event.physics.data)  # the poses at t = 0
+        rec.log_event(
+            f"scenario {s.name}: robot {ROBOT_LABELS.get(s.robot, s.robot)}, human {s.human}, "
+            f"true goal {s.true_goal}, prior {s.prior}, seed {event.seed}")
+        rec.log_beliefs(s.prior, s.prior)
+        outlines = rec.log_symbolic({}, self._forms)
+        rec.log_status(_status_text((), {}, self._decision, outlines))
+        rec.checkpoint()
 
     def close(self) -> None:
-        try:
-            if self._recorder is not None:
+        if self._recorder is not None:
+            try:
+                self._sync()
+                self._recorder.hold_beliefs()
+            finally:
                 self._recorder.close()
-        finally:
-            if self._camera is not None:
-                self._camera.close()
 
 
 class VideoObserver:
     """Films the episode to MP4 with an info panel: beliefs, the last actions, the status."""
 
-    tick_hz = math.inf  # the writer keeps its own frame clock and samples from every step
+    tick_hz = float(VIDEO_FPS)  # the writer keeps its own frame clock on these samples
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)

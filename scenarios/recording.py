@@ -1,11 +1,16 @@
 """Rerun recordings of a MuJoCo episode, generic over any model.
 
 Static scene geometry comes from the model's geoms (boxes, spheres, capsules, ellipsoids,
-planes; cylinders and meshes as triangle meshes). Body poses are buffered every physics step
-and sent in batches with ``send_columns`` on the ``step`` and ``sim_time`` timelines. The
-episode adds the symbolic state, the R1/R3 beliefs over the goals, a text log of actions and
-events, and camera images. The file stays readable if the run stops part-way: every flush
-writes what is buffered and ``close`` always runs from the context manager.
+planes; cylinders and meshes as triangle meshes), drawn solid. Body poses are sampled at the
+observer's rate (60 Hz by default) on the ``sim_time`` timeline; a body's pose is written only
+when it moved since its last written pose by more than `POSE_TOL_M` / `QUAT_TOL`, so the
+viewer (which holds the latest value) shows the same motion at a fraction of the rows.
+
+The episode adds the symbolic structure (cells coloured by who placed them, each goal's
+outline aligned to it), the R1/R3 beliefs over the goals as step plots held to the end, a text
+panel with the symbolic state and the last decision, a log of actions and events, and camera
+images. Crash safety: `checkpoint` (called at each completed turn) writes everything buffered
+to the file, so a killed run leaves a file holding every completed turn.
 """
 
 from __future__ import annotations
@@ -24,6 +29,34 @@ SYMBOLIC = "symbolic"
 BELIEF = "belief"
 LOG = "log"
 CAMERA = "camera"
+STATUS = "status"
+TIMELINE = "sim_time"
+
+POSE_TOL_M = 1e-4
+"""A body's position is rewritten once it moved this far (0.1 mm: invisible in the viewer)."""
+QUAT_TOL = 5e-5
+"""... or its quaternion changed this much per component (about 0.01°)."""
+
+OWNER_COLORS: dict[str, tuple[int, int, int]] = {
+    "human": (235, 125, 35),
+    "robot": (45, 115, 225),
+    "unknown": (150, 150, 150),
+}
+"""Symbolic cells by who placed them (the scene's own supply colours, orange and blue)."""
+TRUE_GOAL_COLOR = (60, 200, 90)
+OTHER_GOAL_COLOR = (200, 200, 200)
+GOAL_PANEL_GAP = 2
+"""Empty cells between two goals' panels in the symbolic view."""
+BELIEF_PALETTE: dict[str, tuple[tuple[int, int, int], ...]] = {
+    "r3": ((25, 85, 200), (120, 185, 255), (0, 160, 170), (150, 120, 255)),
+    "r1": ((205, 75, 0), (255, 185, 60), (190, 30, 90), (140, 100, 40)),
+}
+"""One colour per goal and level: R3 blues, R1 oranges (goals beyond four cycle)."""
+BELIEF_MARKERS = {"r3": "Circle", "r1": "Square"}
+BACKGROUND = (40, 44, 52)
+"""The 3D views' background: dark, so that a light floor or table stands out."""
+FLOOR_HALF_M = 1.2
+"""Half extent drawn for an infinite plane (m)."""
 
 # mjtGeom values (stable across MuJoCo 3.x/4.x).
 _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
@@ -57,10 +90,28 @@ def _xyzw(quat_wxyz: Sequence[float]) -> tuple[float, float, float, float]:
     return (x, y, z, w)
 
 
+def _texture_mean(model: Any, mat: int) -> np.ndarray | None:
+    """Mean RGB (0..1) of a material's texture, or None if it has none."""
+    texid = np.asarray(model.mat_texid[mat]).reshape(-1)
+    textures = [int(t) for t in texid if int(t) >= 0]
+    if not textures:
+        return None
+    tex = textures[0]
+    adr, channels = int(model.tex_adr[tex]), int(model.tex_nchannel[tex])
+    size = int(model.tex_width[tex]) * int(model.tex_height[tex]) * channels
+    pixels = np.asarray(model.tex_data[adr : adr + size], dtype=float).reshape(-1, channels)
+    return pixels[:, :3].mean(axis=0) / 255.0 if channels >= 3 else None
+
+
 def _rgba(model: Any, geom: int) -> np.ndarray:
+    """A geom's colour; a textured material counts with its texture's mean colour."""
     mat = int(model.geom_matid[geom])
-    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom]
-    return np.clip(np.asarray(rgba, dtype=float) * 255.0, 0, 255).astype(np.uint8)
+    rgba = np.array(model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom], dtype=float)
+    if mat >= 0:
+        mean = _texture_mean(model, mat)
+        if mean is not None:
+            rgba[:3] *= mean
+    return np.clip(rgba * 255.0, 0, 255).astype(np.uint8)
 
 
 def _mesh(vertices: np.ndarray, faces: np.ndarray, color: np.ndarray) -> Any:
@@ -96,12 +147,13 @@ def _archetype(model: Any, geom: int) -> Any | None:
             radii=[size[0]],
             translations=[[0.0, 0.0, -size[1]]],
             colors=[color],
+            fill_mode="solid",
         )
     if kind == _CYLINDER:
         cyl = trimesh.creation.cylinder(radius=size[0], height=2 * size[1], sections=24)
         return _mesh(cyl.vertices, cyl.faces, color)
     if kind == _PLANE:
-        half = [size[0] or 1.0, size[1] or 1.0, 0.0005]
+        half = [size[0] or FLOOR_HALF_M, size[1] or FLOOR_HALF_M, 0.0005]
         return rr.Boxes3D(
             half_sizes=[half], centers=[[0, 0, -0.0005]], colors=[color], fill_mode="solid"
         )
@@ -137,38 +189,119 @@ def scene_shapes(model: Any, max_group: int = 2) -> list[GeomShape]:
 
 
 def moving_bodies(model: Any) -> list[int]:
-    """Bodies whose pose can change: not welded to the world, or mocap."""
-    return [
-        b
-        for b in range(1, model.nbody)
-        if int(model.body_weldid[b]) != 0 or int(model.body_mocapid[b]) >= 0
-    ]
+    """Bodies whose pose can change: not welded to the world, mocap, or below a mocap body."""
+    moving = []
+    for b in range(1, model.nbody):
+        chain = b
+        while chain > 0 and int(model.body_mocapid[chain]) < 0:
+            chain = int(model.body_parentid[chain])
+        if int(model.body_weldid[b]) != 0 or chain > 0:
+            moving.append(b)
+    return moving
 
 
-def default_blueprint(goals: Sequence[str] = ()) -> Any:
-    """3D scene on the left; camera, beliefs and the event log on the right."""
+def belief_color(level: str, index: int) -> tuple[int, int, int]:
+    """The plot colour of goal number `index` for a level ("r1" or "r3")."""
+    palette = BELIEF_PALETTE[level]
+    return palette[index % len(palette)]
+
+
+def default_blueprint(
+    goals: Sequence[str] = (),
+    scene_eye: tuple[Sequence[float], Sequence[float]] | None = None,
+    camera: bool = True,
+) -> Any:
+    """The scene and the beliefs on the left; the symbolic structure, the state and decision,
+    the camera (if `camera`) and the log on the right; `sim_time` selected, the whole episode
+    in the plot."""
     import rerun.blueprint as rrb
 
+    whole = rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
+    )
+    eye = None
+    if scene_eye is not None:
+        eye = rrb.EyeControls3D(position=scene_eye[0], look_target=scene_eye[1], eye_up=(0, 0, 1))
+    n = max(1, len(goals))
+    span = n * 3 + (n - 1) * GOAL_PANEL_GAP  # goal panels are about 3 cells wide
+    symbolic_eye = rrb.EyeControls3D(
+        position=(span / 2, -0.6 * span - 4.0, 0.35 * span + 3.5),
+        look_target=(span / 2, 0.5, 1.2),
+        eye_up=(0, 0, 1),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin=f"/{WORLD}", name="scene"),
-                rrb.Spatial3DView(origin=f"/{SYMBOLIC}", name="symbolic state"),
-                row_shares=[3, 1],
+                rrb.Spatial3DView(origin=f"/{WORLD}", name="scene", background=BACKGROUND,
+                                  eye_controls=eye),
+                rrb.TimeSeriesView(
+                    origin=f"/{BELIEF}",
+                    name="beliefs over goals (R1: squares, R3: circles)",
+                    axis_y=rrb.ScalarAxis(range=(0.0, 1.0), zoom_lock=True),
+                    time_ranges=[whole],
+                    plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
+                ),
+                row_shares=[3, 2],
             ),
             rrb.Vertical(
-                rrb.Spatial2DView(origin=f"/{CAMERA}", name="camera"),
-                rrb.TimeSeriesView(origin=f"/{BELIEF}", name="beliefs over goals"),
-                rrb.TextLogView(origin=f"/{LOG}", name="actions and events"),
+                rrb.Spatial3DView(origin=f"/{SYMBOLIC}", name="symbolic structure and goals",
+                                  background=BACKGROUND, eye_controls=symbolic_eye,
+                                  line_grid=rrb.LineGrid3D(visible=False)),
+                rrb.TextDocumentView(origin=f"/{STATUS}", name="state and last decision"),
+                rrb.Horizontal(
+                    rrb.Spatial2DView(origin=f"/{CAMERA}", name="camera"),
+                    rrb.TextLogView(origin=f"/{LOG}", name="actions and events"),
+                    column_shares=[1, 2],
+                ) if camera else rrb.TextLogView(origin=f"/{LOG}", name="actions and events"),
+                row_shares=[3, 2, 2],
             ),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(timeline=TIMELINE, state="expanded", play_state="following"),
         collapse_panels=True,
     )
 
 
+@dataclass(frozen=True)
+class GoalOutline:
+    """One goal's cells placed over the structure where they overlap it most."""
+
+    name: str
+    cells: tuple[tuple[int, int, int], ...]
+    overlap: int
+    true: bool
+
+
+def align_goal(
+    structure: Iterable[tuple[int, int, int]], goal: Iterable[tuple[int, int, int]]
+) -> tuple[tuple[tuple[int, int, int], ...], int]:
+    """The goal's cells turned and shifted (lattice SE(2)) to overlap the structure most, and
+    the overlap (ties: the first rotation, the smallest shift)."""
+    from ppbr.blocks.group import rotate
+
+    cells = list(structure)
+    shape = list(goal)
+    if not cells:
+        return tuple(sorted(shape)), 0
+    best: tuple[int, tuple[int, int, int], tuple[tuple[int, int, int], ...]] | None = None
+    for turns in range(4):
+        image = [rotate(q, turns) for q in shape]
+        shifts: dict[tuple[int, int], int] = {}
+        for sx, sy, sz in cells:
+            for qx, qy, qz in image:
+                if sz == qz:
+                    key = (sx - qx, sy - qy)
+                    shifts[key] = shifts.get(key, 0) + 1
+        for (dx, dy), count in sorted(shifts.items()):
+            placed = tuple(sorted((x + dx, y + dy, z) for x, y, z in image))
+            if best is None or count > best[0]:
+                best = (count, (turns, dx, dy), placed)
+    assert best is not None
+    return best[2], best[0]
+
+
 class Recorder:
-    """Writes one episode's .rrd: geometry once, body poses in batches, episode events."""
+    """Writes one episode's .rrd: geometry once, sampled body poses in batches, events."""
 
     def __init__(
         self,
@@ -178,28 +311,42 @@ class Recorder:
         application_id: str = "ppbr-sim",
         recording_id: str | None = None,
         goals: Sequence[str] = (),
-        flush_every: int = 2000,
+        true_goal: str | None = None,
+        flush_every: int = 512,
+        scene_eye: tuple[Sequence[float], Sequence[float]] | None = None,
+        camera: bool = True,
     ) -> None:
+        """`flush_every`: pose samples buffered before they are sent to the file; `camera`:
+        the layout has a camera view (for `log_image`)."""
         import rerun as rr
 
+        if flush_every < 1:
+            raise ValueError(f"flush_every must be at least 1, got {flush_every}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._rr = rr
         self._model = model
         self._goals = tuple(goals)
+        self._true_goal = true_goal
         self._flush_every = flush_every
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        self._rec.save(str(self.path), default_blueprint=default_blueprint(self._goals))
+        self._rec.save(str(self.path),
+                       default_blueprint=default_blueprint(self._goals, scene_eye, camera))
         self._bodies = moving_bodies(model)
         n = len(self._bodies)
         self._index = np.asarray(self._bodies, dtype=np.intp)
-        self._steps = np.empty(flush_every, dtype=np.int64)
+        self._entities = [f"{BODIES}/{_name(model, 'body', b)}" for b in self._bodies]
         self._times = np.empty(flush_every, dtype=np.float64)
         self._pos = np.empty((flush_every, n, 3), dtype=np.float64)
         self._quat = np.empty((flush_every, n, 4), dtype=np.float64)
+        self._changed = np.zeros((flush_every, n), dtype=bool)
+        self._last_pos = np.full((n, 3), np.inf)
+        self._last_quat = np.full((n, 4), np.inf)
         self._buffered = 0
-        self._step = 0
+        self._samples = 0
+        self._rows = 0
         self._time = 0.0
+        self._beliefs: dict[str, float] = {}
         self._closed = False
         self._log_static_scene()
 
@@ -211,117 +358,181 @@ class Recorder:
             rec.log(
                 shape.entity,
                 rr.Transform3D(translation=shape.pos, quaternion=shape.quat_xyzw),
+                shape.archetype,
                 static=True,
             )
-            rec.log(shape.entity, shape.archetype, static=True)
         moving = set(self._bodies)
         for body in range(1, self._model.nbody):
             if body in moving:
                 continue
+            pos, quat = _static_world_pose(self._model, body)  # model poses composed upwards
             rec.log(
                 f"{BODIES}/{_name(self._model, 'body', body)}",
-                rr.Transform3D(
-                    translation=self._model.body_pos[body],
-                    quaternion=_xyzw(self._model.body_quat[body]),
-                ),
+                rr.Transform3D(translation=pos, quaternion=quat),
                 static=True,
             )
-        for goal in self._goals:
-            for level, color in (("r1", [220, 120, 40]), ("r3", [40, 120, 220])):
+        for level in ("r1", "r3"):
+            for i, goal in enumerate(self._goals):
+                mark = " (true goal)" if goal == self._true_goal else ""
+                color = belief_color(level, i)
                 rec.log(
                     f"{BELIEF}/{level}/{goal}",
-                    rr.SeriesLines(names=[f"{level.upper()} b({goal})"], colors=[color]),
+                    rr.SeriesLines(names=[f"{level.upper()} b({goal}){mark}"], colors=[color],
+                                   widths=[2.0], interpolation_mode="StepAfter"),
+                    rr.SeriesPoints(names=[f"{level.upper()} b({goal}){mark}"],
+                                    colors=[color], markers=[BELIEF_MARKERS[level]],
+                                    marker_sizes=[4.0]),
                     static=True,
                 )
 
-    # -- per-step body poses --------------------------------------------------------------
+    # -- sampled body poses ---------------------------------------------------------------
     @property
-    def step_count(self) -> int:
-        """Physics steps recorded so far."""
-        return self._step
+    def sample_count(self) -> int:
+        """Pose samples taken so far."""
+        return self._samples
+
+    @property
+    def pose_rows(self) -> int:
+        """Transform rows written or buffered so far (over all bodies)."""
+        return self._rows
 
     @property
     def body_entities(self) -> list[str]:
-        """Entities that get a transform every step."""
-        return [f"{BODIES}/{_name(self._model, 'body', b)}" for b in self._bodies]
+        """Entities that get a transform whenever they move."""
+        return list(self._entities)
 
-    def record_step(self, data: Any) -> None:
-        """Buffer the moving bodies' world poses at the current physics step."""
+    def record_pose(self, data: Any) -> None:
+        """Sample the moving bodies' world poses at `data.time`; only the moved are written."""
         row = self._buffered
-        self._steps[row] = self._step
-        self._times[row] = data.time
-        np.take(data.xpos, self._index, axis=0, out=self._pos[row])
-        np.take(data.xquat, self._index, axis=0, out=self._quat[row])
-        self._buffered += 1
-        self._step += 1
+        pos, quat = self._pos[row], self._quat[row]
+        np.take(data.xpos, self._index, axis=0, out=pos)
+        np.take(data.xquat, self._index, axis=0, out=quat)
+        changed = self._changed[row]
+        np.greater(np.abs(pos - self._last_pos).max(axis=1), POSE_TOL_M, out=changed)
+        changed |= np.abs(quat - self._last_quat).max(axis=1) > QUAT_TOL
+        self._samples += 1
         self._time = float(data.time)
+        if not changed.any():
+            return
+        self._last_pos[changed] = pos[changed]
+        self._last_quat[changed] = quat[changed]
+        self._rows += int(changed.sum())
+        self._times[row] = data.time
+        self._buffered += 1
         if self._buffered >= self._flush_every:
             self.flush()
 
     def flush(self) -> None:
-        """Send the buffered poses, one ``send_columns`` call per moving body."""
+        """Send the buffered poses, one ``send_columns`` call per body that moved."""
         rows = self._buffered
         if rows == 0:
             return
         rr = self._rr
-        pos = self._pos[:rows].astype(np.float32)  # (T, B, 3)
-        quat = self._quat[:rows][:, :, [1, 2, 3, 0]].astype(np.float32)  # wxyz -> xyzw
-        indexes = [
-            rr.TimeColumn("step", sequence=self._steps[:rows].copy()),
-            rr.TimeColumn("sim_time", duration=self._times[:rows].copy()),
-        ]
-        for column, entity in enumerate(self.body_entities):
+        changed = self._changed[:rows]
+        for column in np.flatnonzero(changed.any(axis=0)):
+            mask = changed[:, column]
             self._rec.send_columns(
-                entity,
-                indexes=indexes,
+                self._entities[column],
+                indexes=[rr.TimeColumn(TIMELINE, duration=self._times[:rows][mask])],
                 columns=rr.Transform3D.columns(
-                    translation=pos[:, column], quaternion=quat[:, column]
+                    translation=self._pos[:rows, column][mask].astype(np.float32),
+                    quaternion=self._quat[:rows, column][mask][:, [1, 2, 3, 0]].astype(
+                        np.float32),  # wxyz -> xyzw
                 ),
             )
         self._buffered = 0
 
+    def checkpoint(self) -> None:
+        """Write everything so far to the file (a killed run keeps it)."""
+        self.flush()
+        self._rec.flush()
+
     # -- episode events --------------------------------------------------------------------
+    def set_time(self, seconds: float) -> None:
+        """The time later events are logged at (defaults to the last pose sample's)."""
+        self._time = float(seconds)
+
     def _now(self) -> None:
-        self._rec.set_time("step", sequence=self._step)
-        self._rec.set_time("sim_time", duration=self._time)
+        self._rec.set_time(TIMELINE, duration=self._time)
 
     def log_event(self, text: str, level: str = "INFO") -> None:
-        """One line in the actions-and-events log, at the current step."""
+        """One line in the actions-and-events log, at the current time."""
         self._now()
         self._rec.log(LOG, self._rr.TextLog(text, level=level))
 
     def log_beliefs(
         self, r1: Mapping[str, float] | None, r3: Mapping[str, float] | None
     ) -> None:
-        """The R1 and R3 posteriors over the goals at the current step."""
+        """The R1 and R3 posteriors over the goals at the current time (held until the next)."""
         self._now()
         for level, belief in (("r1", r1), ("r3", r3)):
             for goal, p in (belief or {}).items():
+                self._beliefs[f"{BELIEF}/{level}/{goal}"] = float(p)
                 self._rec.log(f"{BELIEF}/{level}/{goal}", self._rr.Scalars(float(p)))
+
+    def hold_beliefs(self) -> None:
+        """Repeat the last beliefs at the current time, so the plot runs to the end."""
+        self._now()
+        for entity, p in self._beliefs.items():
+            self._rec.log(entity, self._rr.Scalars(p))
 
     def log_symbolic(
         self,
-        cells: Iterable[tuple[int, int, int]],
-        label: str = "",
-        colors: Sequence[Sequence[int]] | None = None,
-    ) -> None:
-        """The canonical symbolic state, as unit boxes and as text."""
+        owners: Mapping[tuple[int, int, int], str],
+        goals: Sequence[tuple[str, tuple[tuple[int, int, int], ...]]] = (),
+    ) -> list[GoalOutline]:
+        """The canonical structure, cells coloured by owner, once per goal panel, with the
+        goal's outline aligned to it. Returns the outlines drawn."""
+        rr = self._rr
         self._now()
-        listed = [[int(v) for v in c] for c in cells]
-        centers = [[c[0] + 0.5, c[1] + 0.5, c[2] + 0.5] for c in listed]
-        kwargs: dict[str, Any] = {}
-        if colors is not None:
-            kwargs["colors"] = colors
+        cells = sorted(owners)
+        outlines = []
+        panels = goals or [("", ())]
+        x0 = 0
+        centers, colors, labels_at, labels = [], [], [], []
+        outline_centers, outline_colors = [], []
+        for name, form in panels:
+            placed, overlap = align_goal(cells, form) if form else ((), 0)
+            if name:
+                outlines.append(GoalOutline(name, placed, overlap, name == self._true_goal))
+            both = [*cells, *placed]
+            mx = min((c[0] for c in both), default=0)
+            my = min((c[1] for c in both), default=0)
+            width = max((c[0] for c in both), default=0) - mx + 1
+            for c in cells:
+                centers.append([x0 + c[0] - mx + 0.5, c[1] - my + 0.5, c[2] + 0.5])
+                colors.append(OWNER_COLORS.get(owners[c], OWNER_COLORS["unknown"]))
+            goal_color = TRUE_GOAL_COLOR if name == self._true_goal else OTHER_GOAL_COLOR
+            for c in placed:
+                outline_centers.append([x0 + c[0] - mx + 0.5, c[1] - my + 0.5, c[2] + 0.5])
+                outline_colors.append(goal_color)
+            if name:
+                mark = " (true goal)" if name == self._true_goal else ""
+                labels_at.append([x0 + width / 2, -0.8, 0.0])
+                labels.append(f"{name}{mark}: {overlap}/{len(form)}")
+            x0 += max(width, 3) + GOAL_PANEL_GAP
         self._rec.log(
             f"{SYMBOLIC}/cells",
-            self._rr.Boxes3D(
-                centers=centers, half_sizes=[[0.48] * 3] * len(listed), fill_mode="solid", **kwargs
-            ),
+            rr.Boxes3D(centers=centers, half_sizes=[[0.46] * 3] * len(centers), colors=colors,
+                       fill_mode="solid"),
         )
-        self._rec.log(f"{SYMBOLIC}/state", self._rr.TextDocument(f"{label}\n{listed}"))
+        self._rec.log(
+            f"{SYMBOLIC}/goals",
+            rr.Boxes3D(centers=outline_centers, half_sizes=[[0.5] * 3] * len(outline_centers),
+                       colors=outline_colors, fill_mode="majorwireframe", radii=[0.03]),
+        )
+        self._rec.log(f"{SYMBOLIC}/labels",
+                      rr.Points3D(labels_at, labels=labels, radii=[0.05], show_labels=True,
+                                  colors=[(230, 230, 230)] * len(labels_at)))
+        return outlines
+
+    def log_status(self, markdown: str) -> None:
+        """The text panel: the symbolic state and the last decision (markdown)."""
+        self._now()
+        self._rec.log(STATUS, self._rr.TextDocument(markdown, media_type="text/markdown"))
 
     def log_image(self, rgb: np.ndarray, jpeg_quality: int = 80) -> None:
-        """A camera image at the current step, JPEG-compressed."""
+        """A camera image at the current time, JPEG-compressed."""
         self._now()
         image = self._rr.Image(np.ascontiguousarray(rgb)).compress(jpeg_quality=jpeg_quality)
         self._rec.log(f"{CAMERA}/image", image)
@@ -352,3 +563,22 @@ class Recorder:
             except Exception:
                 pass
         self.close()
+
+
+def _static_world_pose(model: Any, body: int) -> tuple[np.ndarray, tuple[float, ...]]:
+    """World translation and quaternion (x, y, z, w) of a body welded to the world."""
+    import mujoco
+
+    pos, quat = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+    chain = []
+    while body > 0:
+        chain.append(body)
+        body = int(model.body_parentid[body])
+    for b in reversed(chain):
+        offset = np.zeros(3)
+        mujoco.mju_rotVecQuat(offset, np.asarray(model.body_pos[b], dtype=float), quat)
+        pos = pos + offset
+        composed = np.zeros(4)
+        mujoco.mju_mulQuat(composed, quat, np.asarray(model.body_quat[b], dtype=float))
+        quat = composed
+    return pos, _xyzw(quat)

@@ -8,6 +8,8 @@ frame carries a panel with the robot's belief over the goals and the last action
 from __future__ import annotations
 
 import os
+import queue
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -135,10 +137,32 @@ def clear_corner(pixels: np.ndarray, size: tuple[int, int] = (WIDTH, HEIGHT)) ->
 
 def draw_overlay(frame: np.ndarray, overlay: Overlay, corner: str = "bottom-right") -> np.ndarray:
     """The frame with a translucent panel in a corner: title, belief bars, last actions."""
+    (left, top), rgb, alpha = _panel(overlay, corner, (frame.shape[1], frame.shape[0]))
+    out = frame.copy()
+    h, w = alpha.shape[:2]
+    region = out[top : top + h, left : left + w].astype(np.uint16)
+    blended = (region * (255 - alpha) + rgb + 127) // 255  # rgb is premultiplied by alpha
+    out[top : top + h, left : left + w] = blended.astype(np.uint8)
+    return out
+
+
+def _panel(overlay: Overlay, corner: str, size: tuple[int, int]
+           ) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
+    """The info panel drawn once per overlay: its top-left pixel, premultiplied RGB, alpha."""
+    key = (overlay.title, tuple(overlay.belief.items()), overlay.true_goal,
+           tuple(overlay.actions), overlay.status)
+    return _drawn_panel(key, corner, size)
+
+
+@lru_cache(maxsize=16)
+def _drawn_panel(key: tuple[Any, ...], corner: str, size: tuple[int, int]
+                 ) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
     from PIL import Image, ImageDraw
 
-    image = Image.fromarray(frame).convert("RGBA")
-    panel = Image.new("RGBA", image.size, (0, 0, 0, 0))
+    title, belief_items, true_goal, actions, status = key
+    overlay = Overlay(title, dict(belief_items), true_goal, actions, status)
+
+    panel = Image.new("RGBA", size, (0, 0, 0, 0))
     draw = ImageDraw.Draw(panel)
     big, small = _font(17), _font(13)
     goals = list(overlay.belief)
@@ -149,7 +173,7 @@ def draw_overlay(frame: np.ndarray, overlay: Overlay, corner: str = "bottom-righ
     texts += [draw.textlength(t, font=small) for t in [*lines, overlay.status]]
     width = int(max([PANEL_WIDTH, label_w + BAR_WIDTH + 100, *(t + 16 for t in texts)]))
     height = 30 + 22 * len(goals) + 17 * len(lines) + (17 if overlay.status else 0)
-    left, top, right, bottom = _panel_box(corner, image.size, height, width)
+    left, top, right, bottom = _panel_box(corner, size, height, width)
     draw.rectangle([left, top, right, bottom], fill=(20, 20, 20, 170))
     draw.text((left + 8, top + 4), overlay.title, font=big, fill=(255, 255, 255, 255))
     y = top + 28
@@ -168,11 +192,28 @@ def draw_overlay(frame: np.ndarray, overlay: Overlay, corner: str = "bottom-righ
         y += 17
     if overlay.status:
         draw.text((left + 8, y), overlay.status, font=small, fill=(255, 220, 120, 255))
-    return np.asarray(Image.alpha_composite(image, panel).convert("RGB"))
+    # Everything drawn lies inside the panel box (clipped to the frame): keep that region only.
+    x0c, y0c = max(0, left), max(0, top)
+    x1c, y1c = min(size[0], right + 1), min(size[1], bottom + 1)
+    rgba = np.asarray(panel, dtype=np.uint16)[y0c:y1c, x0c:x1c]
+    alpha = rgba[..., 3:4]
+    return (x0c, y0c), rgba[..., :3] * alpha, alpha
+
+
+STILL_TOL = 1e-5
+"""Bodies that moved less than this (m, and per quaternion component) since the last render
+leave the picture unchanged to well under a pixel: the last render is reused."""
+ENCODE_QUEUE = 32
+"""Frames waiting for the encoder thread before the renderer blocks."""
 
 
 class VideoWriter:
-    """Renders a frame whenever simulated time passes the next 1/fps tick; writes H.264."""
+    """Renders a frame whenever simulated time passes the next 1/fps tick; writes H.264.
+
+    A frame is rendered only if some body moved since the last render; otherwise the last
+    render is reused with the current overlay. Frames go to ffmpeg from a separate thread,
+    so rendering overlaps the pipe writes.
+    """
 
     def __init__(
         self,
@@ -186,7 +227,7 @@ class VideoWriter:
         keep_clear: np.ndarray | None = None,
     ) -> None:
         """`keep_clear`: world points (n, 3) the info panel must not hide, if it can help it."""
-        import imageio.v2 as imageio
+        import imageio_ffmpeg
 
         if width % 16 or height % 16:
             raise VideoError(f"H.264 wants sizes divisible by 16, got {width}x{height}")
@@ -198,36 +239,77 @@ class VideoWriter:
         self.corner = "bottom-right"
         self._fps = fps
         self._next_time: float | None = None
-        self._writer = imageio.get_writer(
-            str(self.path),
-            fps=fps,
-            codec="libx264",
-            quality=7,
-            pixelformat="yuv420p",
-            macro_block_size=16,
-        )
+        self._encoder = imageio_ffmpeg.write_frames(
+            str(self.path), (width, height), fps=fps, codec="libx264", quality=7,
+            pix_fmt_out="yuv420p", macro_block_size=16)
+        self._encoder.send(None)  # starts ffmpeg
+        self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=ENCODE_QUEUE)
+        self._encode_error: BaseException | None = None
+        self._thread = threading.Thread(target=self._encode, name="video-encoder", daemon=True)
+        self._thread.start()
         self.frames = 0
+        """Frames written (rendered, reused and held)."""
+        self.rendered = 0
+        """Frames rendered by the camera."""
         self.last_frame: np.ndarray | None = None
         self.overlay = Overlay()
+        self._framed: tuple[np.ndarray, Overlay, str, bytes] | None = None
+        self._poses: tuple[np.ndarray, np.ndarray] | None = None
         self._closed = False
 
+    def _encode(self) -> None:
+        try:
+            while (item := self._queue.get()) is not None:
+                self._encoder.send(item)
+        except BaseException as exc:  # reported by the next write or by close
+            self._encode_error = exc
+            while self._queue.get() is not None:  # drain, so that writers never block
+                pass
+
+    def _still(self, data: Any) -> bool:
+        """Whether no body moved since the last render (then the picture is the same)."""
+        if self._poses is None or self.last_frame is None:
+            return False
+        pos, quat = self._poses
+        return bool(np.abs(data.xpos - pos).max() <= STILL_TOL
+                    and np.abs(data.xquat - quat).max() <= STILL_TOL)
+
     def maybe_capture(self, data: Any) -> bool:
-        """Render and write a frame if simulated time reached the next tick."""
+        """Write the frames due by simulated time (rendering only if something moved)."""
         if self._next_time is not None and data.time + 1e-9 < self._next_time:
             return False
-        if self._next_time is None and self._keep_clear is not None and self._camera_name:
-            pixels = project(self._model, data, self._camera_name, self._keep_clear, *self._size)
-            self.corner = clear_corner(pixels, self._size)
-        self._next_time = (self._next_time or data.time) + 1.0 / self._fps
-        self.write(self._camera.render(data))
+        if self._next_time is None:
+            if self._keep_clear is not None and self._camera_name:
+                pixels = project(self._model, data, self._camera_name, self._keep_clear,
+                                 *self._size)
+                self.corner = clear_corner(pixels, self._size)
+            self._next_time = float(data.time)
+        due = 1 + int((data.time + 1e-9 - self._next_time) * self._fps)
+        self._next_time += due / self._fps
+        if self._still(data):
+            assert self.last_frame is not None
+            self.write(self.last_frame, repeat=due)
+        else:
+            frame = self._camera.render(data)
+            self._poses = (data.xpos.copy(), data.xquat.copy())
+            self.rendered += 1
+            self.write(frame, repeat=due)
         return True
 
     def write(self, frame: np.ndarray, repeat: int = 1) -> None:
-        """Write one rendered frame (with the current overlay) ``repeat`` times."""
-        framed = draw_overlay(frame, self.overlay, self.corner)
+        """Write one frame (with the current overlay) ``repeat`` times."""
+        if self._encode_error is not None:
+            raise VideoError(f"the video encoder failed: {self._encode_error}")
+        cached = self._framed
+        if (cached is not None and cached[0] is frame and cached[1] is self.overlay
+                and cached[2] == self.corner):
+            framed = cached[3]  # the same picture and panel: no need to draw them again
+        else:
+            framed = draw_overlay(frame, self.overlay, self.corner).tobytes()
+            self._framed = (frame, self.overlay, self.corner, framed)
         self.last_frame = frame
         for _ in range(repeat):
-            self._writer.append_data(framed)
+            self._queue.put(framed)
             self.frames += 1
 
     def hold(self, seconds: float) -> None:
@@ -241,7 +323,11 @@ class VideoWriter:
             return
         self._closed = True
         try:
-            self._writer.close()
+            self._queue.put(None)
+            self._thread.join()
+            self._encoder.close()
+            if self._encode_error is not None:
+                raise VideoError(f"the video encoder failed: {self._encode_error}")
         finally:
             self._camera.close()
 

@@ -79,6 +79,10 @@ class World:
         }
         self._all_dofs = np.array([i.qvel for i in self._blocks.values()], dtype=int)
         self._all_radii = np.array([i.edge for i in self._blocks.values()]) * np.sqrt(3.0) / 2.0
+        # qvel indices of every block's linear (n, 3) and angular (n, 3) velocity, for one
+        # fancy-indexing read per call instead of six
+        self._all_lin = self._all_dofs[:, None] + np.arange(3)
+        self._all_ang = self._all_dofs[:, None] + np.arange(3, 6)
         self.rng = np.random.default_rng(0)
         self.steps = 0
         """Physics steps taken since the last reset."""
@@ -134,15 +138,20 @@ class World:
     def max_block_speed(self, block_ids: tuple[str, ...] | None = None) -> float:
         """The largest `block_speed` over some blocks (default: all), computed in one go."""
         if block_ids is None:
-            dofs, radii = self._all_dofs, self._all_radii
+            lin_idx, ang_idx, radii = self._all_lin, self._all_ang, self._all_radii
         else:
             dofs = np.array([self._index(b).qvel for b in block_ids], dtype=int)
             radii = np.array([self._index(b).edge for b in block_ids]) * np.sqrt(3.0) / 2.0
-        if dofs.size == 0:
+            lin_idx, ang_idx = dofs[:, None] + np.arange(3), dofs[:, None] + np.arange(3, 6)
+        if radii.size == 0:
             return 0.0
         qvel = self.data.qvel
-        lin = np.sqrt(sum(qvel[dofs + k] ** 2 for k in range(3)))
-        ang = np.sqrt(sum(qvel[dofs + k] ** 2 for k in range(3, 6)))
+        lin_v, ang_v = qvel[lin_idx], qvel[ang_idx]
+        # the squares summed in the order x, y, z, as a scalar loop would (bit-identical)
+        lin = np.sqrt(lin_v[:, 0] * lin_v[:, 0] + lin_v[:, 1] * lin_v[:, 1]
+                      + lin_v[:, 2] * lin_v[:, 2])
+        ang = np.sqrt(ang_v[:, 0] * ang_v[:, 0] + ang_v[:, 1] * ang_v[:, 1]
+                      + ang_v[:, 2] * ang_v[:, 2])
         return float(np.max(lin + ang * radii))
 
     def home_pose(self, block_id: str) -> tuple[np.ndarray, np.ndarray]:
@@ -258,7 +267,8 @@ class World:
         The blocks must stay slow for `hold_time` seconds in a row. Returns how long it took;
         with `raise_on_timeout`, raises `NotSettled` instead of returning `settled=False`.
         """
-        start = self.time
+        data = self.data
+        start = float(data.time)
         hold_steps = max(1, round(hold_time / self.timestep))
         still = 0
         speed = self.max_block_speed(block_ids)
@@ -266,13 +276,13 @@ class World:
             if speed <= speed_tol:
                 still += 1
                 if still >= hold_steps:
-                    return SettleResult(True, self.time - start, speed)
+                    return SettleResult(True, float(data.time) - start, speed)
             else:
                 still = 0
-            if self.time - start >= max_time:
+            if float(data.time) - start >= max_time:
                 if raise_on_timeout:
                     raise NotSettled(f"blocks still move at {speed:.4f} m/s after {max_time} s")
-                return SettleResult(False, self.time - start, speed)
+                return SettleResult(False, float(data.time) - start, speed)
             self.step()
             speed = self.max_block_speed(block_ids)
 

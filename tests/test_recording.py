@@ -14,25 +14,35 @@ from scenarios import recording
 
 TINY = """
 <mujoco>
-  <asset><mesh name="tet" vertex="0 0 0  0.05 0 0  0 0.05 0  0 0 0.05"/></asset>
+  <asset>
+    <mesh name="tet" vertex="0 0 0  0.05 0 0  0 0.05 0  0 0 0.05"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
+             width="64" height="64"/>
+    <material name="floor" texture="grid"/>
+  </asset>
   <worldbody>
     <light pos="0 0 2"/>
-    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <geom name="floor" type="plane" size="1 1 0.1" material="floor"/>
     <camera name="cam" pos="0.8 -0.8 0.6" xyaxes="1 1 0 -0.3 0.3 0.9"/>
     <body name="box" pos="0 0 0.3"><freejoint/>
       <geom name="box" type="box" size="0.025 0.025 0.025" rgba="0.9 0.2 0.2 1"/></body>
     <body name="ball" pos="0.2 0 0.4"><freejoint/>
       <geom name="ball" type="sphere" size="0.03"/>
       <geom name="stick" type="capsule" size="0.01 0.05" pos="0 0 0.05"/></body>
-    <body name="post" pos="-0.2 0 0.05">
-      <geom name="post" type="cylinder" size="0.02 0.05"/>
-      <geom name="tet" type="mesh" mesh="tet" pos="0 0 0.1"/>
-      <geom name="hidden" type="box" size="0.01 0.01 0.01" group="3"/></body>
+    <body name="base" pos="-0.2 0 0.05">
+      <body name="post" pos="0 0.1 0">
+        <geom name="post" type="cylinder" size="0.02 0.05"/>
+        <geom name="tet" type="mesh" mesh="tet" pos="0 0 0.1"/>
+        <geom name="hidden" type="box" size="0.01 0.01 0.01" group="3"/></body></body>
     <body name="hand" mocap="true" pos="0 0.3 0.2">
-      <geom name="hand" type="sphere" size="0.02" contype="0" conaffinity="0"/></body>
+      <geom name="hand" type="sphere" size="0.02" contype="0" conaffinity="0"/>
+      <body name="finger" pos="0 0 -0.03">
+        <geom name="finger" type="box" size="0.005 0.005 0.01" contype="0" conaffinity="0"/>
+      </body></body>
   </worldbody>
 </mujoco>
 """
+SAMPLE_EVERY = 10  # physics steps per pose sample in the tiny episode (2 ms steps: 50 Hz)
 
 
 def _chunks(path: Path) -> dict[tuple[str, bool], list]:
@@ -46,81 +56,137 @@ def _rows(chunks: dict, entity: str, static: bool = False) -> int:
     return sum(c.num_rows for c in chunks.get((entity, static), []))
 
 
+def _column(chunks: dict, entity: str, name: str, static: bool = False) -> tuple[list, list]:
+    """(sim_time in seconds, value of each row) of one component, sorted by time."""
+    rows = []
+    for chunk in chunks[(entity, static)]:
+        batch = chunk.to_record_batch()
+        times = (batch.column(recording.TIMELINE).cast("int64").to_pylist() if not static
+                 else [0] * batch.num_rows)
+        rows.extend(zip([t / 1e9 for t in times], batch.column(name).to_pylist(), strict=True))
+    rows.sort(key=lambda r: r[0])
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
 @pytest.fixture(scope="module")
 def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
     model = mujoco.MjModel.from_xml_string(TINY)
     data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
     path = tmp_path_factory.mktemp("rec") / "tiny.rrd"
     steps = 700
-    with recording.Recorder(path, model, goals=["T", "L"], flush_every=256) as rec:
-        for i in range(steps):
+    with recording.Recorder(path, model, goals=["T", "L"], true_goal="T", flush_every=16) as rec:
+        rec.record_pose(data)  # t = 0
+        for i in range(1, steps + 1):
+            data.mocap_pos[0, 0] = 0.1 * min(i, 300) / 300  # the hand moves, then stops
             mujoco.mj_step(model, data)
-            rec.record_step(data)
+            if i % SAMPLE_EVERY == 0:
+                rec.record_pose(data)
             if i % 100 == 0:
                 rec.log_beliefs({"T": 0.2, "L": 0.8}, {"T": 0.9, "L": 0.1})
                 rec.log_event(f"turn at step {i}")
-                rec.log_symbolic([(0, 0, 0), (1, 0, 0)], "side")
+                rec.log_symbolic({(0, 0, 0): "human", (1, 0, 0): "robot"},
+                                 [("T", ((0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 1, 0))),
+                                  ("L", ((0, 0, 0), (0, 1, 0), (0, 2, 0), (1, 0, 0)))])
+                rec.checkpoint()
+        rec.hold_beliefs()
         rec.log_image(np.zeros((48, 64, 3), dtype=np.uint8))
     return path, steps
 
 
-def test_moving_bodies_are_free_and_mocap_only() -> None:
+def test_moving_bodies_are_free_mocap_and_below_mocap() -> None:
     model = mujoco.MjModel.from_xml_string(TINY)
     names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b)
              for b in recording.moving_bodies(model)}
-    assert names == {"box", "ball", "hand"}
+    assert names == {"box", "ball", "hand", "finger"}
 
 
-def test_static_geometry_has_every_visible_geom(written: tuple[Path, int]) -> None:
+def test_static_geometry_is_solid_and_placed_in_the_world(written: tuple[Path, int]) -> None:
     chunks = _chunks(written[0])
     static = {entity for entity, is_static in chunks if is_static}
     for entity in ("box/box", "ball/ball", "ball/stick", "post/post", "post/tet",
                    "world/floor", "hand/hand"):
         assert f"/world/bodies/{entity}" in static
     assert "/world/bodies/post/hidden" not in static
-    assert "/world/bodies/post" in static  # welded body: one static transform
+    # a welded body below another: its static transform is its world position
+    _, translation = _column(chunks, "/world/bodies/post", "Transform3D:translation", True)
+    assert translation[0][0] == pytest.approx([-0.2, 0.1, 0.05])
+    _, fill = _column(chunks, "/world/bodies/ball/stick", "Capsules3D:fill_mode", True)
+    assert fill[0] == [rr.components.FillMode.Solid.value]
+    # the textured floor takes its texture's mean colour (a dark blue), not the white material
+    _, colors = _column(chunks, "/world/bodies/world/floor", "Boxes3D:colors", True)
+    rgba = colors[0][0]
+    red, green, blue = (rgba >> 24) & 255, (rgba >> 16) & 255, (rgba >> 8) & 255
+    assert (red, green, blue) == pytest.approx((38, 64, 89), abs=2)
 
 
-def test_transforms_every_step_on_both_timelines(written: tuple[Path, int]) -> None:
+def test_poses_only_when_a_body_moves_on_sim_time(written: tuple[Path, int]) -> None:
     path, steps = written
     chunks = _chunks(path)
-    for body in ("box", "ball", "hand"):
-        entity = f"/world/bodies/{body}"
-        assert _rows(chunks, entity) == steps
-        batch = chunks[(entity, False)][0].to_record_batch()
-        assert "step" in batch.schema.names and "sim_time" in batch.schema.names
-
-
-def _column(chunks: dict, entity: str, name: str) -> tuple[list[int], list]:
-    """(steps, first value of each row) of one component, sorted by step."""
-    rows = []
-    for chunk in chunks[(entity, False)]:
-        batch = chunk.to_record_batch()
-        steps = batch.column("step").to_pylist()
-        rows.extend(zip(steps, batch.column(name).to_pylist(), strict=True))
-    rows.sort(key=lambda r: r[0])
-    return [r[0] for r in rows], [r[1][0] for r in rows]
-
-
-def test_box_falls_in_the_recording(written: tuple[Path, int]) -> None:
-    path, steps = written
-    chunks = _chunks(path)
-    step_ids, translations = _column(chunks, "/world/bodies/box", "Transform3D:translation")
-    assert step_ids == list(range(steps))
-    assert translations[0][2] == pytest.approx(0.3, abs=1e-3)
-    assert translations[-1][2] == pytest.approx(0.025, abs=3e-3)
+    samples = steps // SAMPLE_EVERY + 1
+    batch = chunks[("/world/bodies/box", False)][0].to_record_batch()
+    assert recording.TIMELINE in batch.schema.names and "step" not in batch.schema.names
+    times, translations = _column(chunks, "/world/bodies/box", "Transform3D:translation")
+    assert times[0] == 0.0 and translations[0][0][2] == pytest.approx(0.3, abs=1e-6)
+    assert translations[-1][0][2] == pytest.approx(0.025, abs=3e-3)  # fell onto the floor
+    assert len(times) < samples  # at rest: no more rows
+    # the mocap hand and the body under it move for 300 steps (30 samples) and then stop
+    hand_times, hand = _column(chunks, "/world/bodies/hand", "Transform3D:translation")
+    assert hand[0][0][0] == pytest.approx(0.0) and hand[-1][0][0] == pytest.approx(0.1)
+    assert 25 <= len(hand_times) <= 32 and max(hand_times) <= 0.62
+    finger_times, finger = _column(chunks, "/world/bodies/finger", "Transform3D:translation")
+    assert finger_times == hand_times and finger[-1][0] == pytest.approx([0.1, 0.3, 0.17])
     _, quats = _column(chunks, "/world/bodies/box", "Transform3D:quaternion")
-    assert np.linalg.norm(quats[-1]) == pytest.approx(1.0, abs=1e-5)
+    assert np.linalg.norm(quats[-1][0]) == pytest.approx(1.0, abs=1e-5)
 
 
-def test_episode_entities_and_counts(written: tuple[Path, int]) -> None:
+def test_beliefs_are_held_to_the_end(written: tuple[Path, int]) -> None:
     chunks = _chunks(written[0])
-    for goal in ("T", "L"):
-        assert _rows(chunks, f"/belief/r1/{goal}") == 7
-        assert _rows(chunks, f"/belief/r3/{goal}") == 7
-    assert _rows(chunks, "/log") == 7
-    assert _rows(chunks, "/symbolic/cells") == 7
-    assert _rows(chunks, "/camera/image") == 1
+    for level, goal, p in (("r1", "T", 0.2), ("r3", "L", 0.1)):
+        times, values = _column(chunks, f"/belief/{level}/{goal}", "Scalars:scalars")
+        assert len(times) == 8 and times[-1] == pytest.approx(1.4)  # 7 logs and the hold
+        assert values[-1] == [pytest.approx(p)]
+    _, names = _column(chunks, "/belief/r3/T", "SeriesLines:names", True)
+    assert names[0] == ["R3 b(T) (true goal)"]
+    _, mode = _column(chunks, "/belief/r3/T", "SeriesLines:interpolation_mode", True)
+    assert mode[0] == [rr.components.InterpolationMode.StepAfter.value]
+    colors = {_column(chunks, f"/belief/{lv}/{g}", "SeriesLines:colors", True)[1][0][0]
+              for lv in ("r1", "r3") for g in ("T", "L")}
+    assert len(colors) == 4  # R1 and R3, T and L: four colours
+
+
+def test_symbolic_cells_by_owner_and_goal_outlines(written: tuple[Path, int]) -> None:
+    chunks = _chunks(written[0])
+    _, colors = _column(chunks, "/symbolic/cells", "Boxes3D:colors")
+    human, robot = (int.from_bytes(bytes([*recording.OWNER_COLORS[o], 255]), "big")
+                    for o in ("human", "robot"))
+    assert colors[-1] == [human, robot, human, robot]  # one panel per goal
+    _, outlines = _column(chunks, "/symbolic/goals", "Boxes3D:centers")
+    assert len(outlines[-1]) == 8  # both goals' four cells
+    _, labels = _column(chunks, "/symbolic/labels", "Points3D:labels")
+    assert labels[-1] == ["T (true goal): 2/4", "L: 2/4"]
+
+
+def test_align_goal_turns_and_shifts_onto_the_structure() -> None:
+    line = ((0, 0, 0), (1, 0, 0), (2, 0, 0))
+    placed, overlap = recording.align_goal([(5, 3, 0), (5, 4, 0)], line)
+    assert overlap == 2 and set(placed) >= {(5, 3, 0), (5, 4, 0)}
+    assert recording.align_goal([], line) == (line, 0)
+
+
+def test_blueprint_views_and_default_timeline(written: tuple[Path, int]) -> None:
+    reader = rr.chunk.RrdReader(written[0])
+    views, timeline = set(), None
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            views.add((batch.column("ViewBlueprint:class_identifier").to_pylist()[0][0],
+                       batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]))
+        if "TimePanelBlueprint:timeline" in batch.schema.names:
+            timeline = batch.column("TimePanelBlueprint:timeline").to_pylist()[0][0]
+    assert views == {("3D", "/world"), ("3D", "/symbolic"), ("TimeSeries", "/belief"),
+                     ("TextDocument", "/status"), ("2D", "/camera"), ("TextLog", "/log")}
+    assert timeline == "sim_time"
 
 
 def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
@@ -131,13 +197,13 @@ def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
         with recording.Recorder(path, model, flush_every=10_000) as rec:
             for _ in range(50):
                 mujoco.mj_step(model, data)
-                rec.record_step(data)
+                rec.record_pose(data)
             raise RuntimeError("boom")
     chunks = _chunks(path)
-    assert _rows(chunks, "/world/bodies/box") == 50
+    assert 45 <= _rows(chunks, "/world/bodies/box") <= 50  # falling: (nearly) every sample
     _, texts = _column(chunks, "/log", "TextLog:text")
     _, levels = _column(chunks, "/log", "TextLog:level")
-    assert "boom" in texts[-1] and levels[-1] == "ERROR"
+    assert "boom" in texts[-1][0] and levels[-1] == ["ERROR"]
 
 
 @pytest.mark.slow
@@ -148,26 +214,35 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     s = scenario.load("corrigibility").with_overrides(robot="ppbr")
     result = episode.run_episode(s, rrd_path=path)
     assert result.status == "ok", result.error
+    assert path.stat().st_size <= 2_000_000
     chunks = _chunks(path)
     reader = rr.chunk.RrdReader(path)
-    assert [e.kind for e in reader.blueprints()] == ["blueprint"]  # the default layout
     assert [e.recording_id for e in reader.recordings()] == ["corrigibility-ppbr-0"]
-    from sim.world import World
-
-    steps = round(result.sim_seconds / World.load().timestep)
+    timelines = {name for (entity, static), cs in chunks.items() if not static
+                 for c in cs for name in c.to_record_batch().schema.names
+                 if name in ("step", "sim_time", "log_time", "log_tick")}
+    assert timelines == {"sim_time", "log_time", "log_tick"}  # the SDK adds the last two
+    # poses from t = 0, at most at the 60 Hz rate, and the hand's among them
+    samples = result.sim_seconds * 62.5  # the rate the 2 ms physics step allows
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
-        assert _rows(chunks, f"/world/bodies/{body}") == pytest.approx(steps, abs=2)
-    static = {entity for entity, is_static in chunks if is_static}
-    assert "/world/bodies/cube_h0/cube_h0" in static
-    assert len([e for e in static if e.startswith("/world/bodies/")]) > 30
-    robot_turns = sum(st.actor == "robot" for st in result.steps)
-    assert _rows(chunks, "/belief/r1/T") == robot_turns == 2
-    assert _rows(chunks, "/belief/r3/L") == robot_turns
-    assert _rows(chunks, "/symbolic/cells") == len(result.steps) == 4
-    assert _rows(chunks, "/camera/image") >= steps // 500 - 1
+        times, _ = _column(chunks, f"/world/bodies/{body}", "Transform3D:translation")
+        assert times[0] == 0.0 and 1 < len(times) <= samples + 2
+    _, hand = _column(chunks, "/world/bodies/hand", "Transform3D:translation")
+    assert len({tuple(np.round(p[0], 3)) for p in hand}) > 50  # the hand travels
+    # the beliefs: the prior at t = 0, one row at each decision, held at the end
+    decisions = [st for st in result.steps if st.actor == "robot"]
+    times, r3 = _column(chunks, "/belief/r3/T", "Scalars:scalars")
+    assert len(times) == len(decisions) + 2 and times[0] == 0.0
+    assert times[-1] == pytest.approx(result.sim_seconds, abs=0.02)
+    assert r3[-1] == [pytest.approx(1.0)]  # PPBR after the human's signal: T for sure
     _, texts = _column(chunks, "/log", "TextLog:text")
-    assert any("side@inline-h2" in t for t in texts)
-    assert "built T" in texts[-1]
-    # the last recorded beliefs are PPBR's after the human's signal: T for sure
-    _, r3 = _column(chunks, "/belief/r3/T", "Scalars:scalars")
-    assert r3[-1] == pytest.approx(1.0)
+    assert sum(t[0].startswith("DECISION") for t in texts) == len(decisions)
+    assert "built T" in texts[-1][0]
+    # the symbolic structure: every cell coloured by who placed it, as the records say
+    _, colors = _column(chunks, "/symbolic/cells", "Boxes3D:colors")
+    owners = {int.from_bytes(bytes([*c, 255]), "big"): o
+              for o, c in recording.OWNER_COLORS.items()}
+    placed = [owners[c] for c in colors[-1][:len(result.final_state)]]
+    assert sorted(placed) == sorted(st.actor for st in result.steps if st.decision == "place")
+    _, status = _column(chunks, "/status", "TextDocument:text")
+    assert "Last decision" in status[-1][0] and "built" not in status[-1][0]

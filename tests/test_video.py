@@ -109,3 +109,65 @@ def test_projection_and_panel_corner_keep_the_build_area_clear() -> None:
     pixels = np.array([[600.0, 450.0], [620.0, 400.0]])  # something in the bottom right
     assert video.clear_corner(pixels) == "bottom-left"
     assert video.clear_corner(np.empty((0, 2))) == "bottom-right"
+
+
+def _solid_video(path: Path, colours: list[tuple[int, int, int]]) -> None:
+    import imageio_ffmpeg
+
+    writer = imageio_ffmpeg.write_frames(str(path), (video.WIDTH, video.HEIGHT), fps=video.FPS,
+                                         codec="libx264", quality=7, macro_block_size=16)
+    writer.send(None)
+    for colour in colours:
+        writer.send(np.full((video.HEIGHT, video.WIDTH, 3), colour, dtype=np.uint8).tobytes())
+    writer.close()
+
+
+def test_side_by_side_is_in_step_and_holds_the_shorter(tmp_path: Path) -> None:
+    from scenarios import side_by_side
+
+    red, green, blue = (200, 30, 30), (30, 200, 30), (30, 30, 200)
+    _solid_video(tmp_path / "a.mp4", [red] * 10 + [green] * 10)  # 20 frames
+    _solid_video(tmp_path / "b.mp4", [blue] * 8)  # 8 frames: held for the other 12
+    videos = [("IOC (R1)", tmp_path / "a.mp4"), ("PPBR (R3)", tmp_path / "b.mp4")]
+    out = side_by_side.compose(videos, tmp_path / "both.mp4")
+    reader = imageio.get_reader(out)
+    assert tuple(reader.get_meta_data()["size"]) == (2 * video.WIDTH, video.HEIGHT)
+    frames = [np.asarray(f).astype(int) for f in reader]
+    assert len(frames) == 20
+    below = video.HEIGHT // 2  # under the label strip
+
+    def colour(frame: np.ndarray, half: int) -> np.ndarray:
+        return frame[below:, half * video.WIDTH : (half + 1) * video.WIDTH].mean(axis=(0, 1))
+
+    assert colour(frames[3], 0) == pytest.approx(red, abs=12)
+    assert colour(frames[15], 0) == pytest.approx(green, abs=12)  # in step with its input
+    assert colour(frames[3], 1) == pytest.approx(blue, abs=12)
+    assert colour(frames[19], 1) == pytest.approx(blue, abs=12)  # the last frame, held
+    strip = frames[5][5:25, 200:440]  # the label: white text on a dark strip over red
+    assert strip.max() > 200 and strip.mean() < 150
+    assert not list(tmp_path.glob("*.partial.mp4"))
+
+
+def test_side_by_side_refuses_one_video(tmp_path: Path) -> None:
+    from scenarios import side_by_side
+
+    with pytest.raises(side_by_side.SideBySideError, match="at least two"):
+        side_by_side.compose([("x", tmp_path / "a.mp4")], tmp_path / "out.mp4")
+
+
+def test_a_still_scene_is_rendered_once_and_reused(tmp_path: Path) -> None:
+    from sim.world import World
+
+    world = World.load()
+    with video.VideoWriter(tmp_path / "still.mp4", world.model) as writer:
+        writer.maybe_capture(world.data)
+        for _ in range(5):  # time passes, nothing moves: the frames are reused
+            world.data.time += 1.0 / video.FPS
+            writer.maybe_capture(world.data)
+        world.data.time += 1.0 / video.FPS
+        world.data.xpos[1] += 0.01  # something moved: rendered again
+        writer.maybe_capture(world.data)
+        world.data.time += 3.0 / video.FPS  # three frames due at once
+        writer.maybe_capture(world.data)
+    assert (writer.frames, writer.rendered) == (10, 2)
+    assert sum(1 for _ in imageio.get_reader(tmp_path / "still.mp4")) == 10

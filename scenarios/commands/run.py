@@ -47,7 +47,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--out", type=Path, default=None, metavar="DIR",
         help="output directory (default: out/<scenario>)",
     )
-    parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
+    parser.add_argument(
+        "--video", action="store_true",
+        help="also render DIR/<robot>.mp4 (and DIR/side-by-side.mp4 when several robots play)",
+    )
+    parser.add_argument(
+        "--record-hz", type=float, default=60.0, metavar="HZ",
+        help="body poses per simulated second in the recording (default 60)",
+    )
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument(
@@ -114,6 +121,8 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--seed must be >= 0, got {args.seed}")
     if args.workers is not None and args.workers < 1:
         raise CliError(f"--workers must be at least 1, got {args.workers}")
+    if not 0 < args.record_hz <= 1000:  # above the 500 Hz physics every step is recorded
+        raise CliError(f"--record-hz must be in (0, 1000], got {args.record_hz:g}")
     try:
         base = load(args.scenario)
         base = base.with_overrides(prior=args.prior, seed=args.seed)
@@ -128,7 +137,8 @@ def _run(args: argparse.Namespace) -> int:
 
     workers = args.workers or min(len(robots), os.cpu_count() or 1)
     jobs = [
-        PlayJob(base.with_overrides(robot=robot), out, args.video, not args.no_record, workers == 1)
+        PlayJob(base.with_overrides(robot=robot), out, args.video, not args.no_record, workers == 1,
+                args.record_hz)
         for robot in robots
     ]
     if workers == 1:
@@ -138,6 +148,8 @@ def _run(args: argparse.Namespace) -> int:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             results = list(pool.map(play, jobs))
+    if args.video and len(results) > 1:
+        _side_by_side_video(results, out)
     if args.json:
         print(json.dumps({"scenario": base.name, "runs": results}, indent=2))
     else:
@@ -154,6 +166,7 @@ class PlayJob:
     video: bool
     record: bool
     redraw: bool  # progress redrawn in place (only when robots play one after the other)
+    record_hz: float = 60.0  # body poses per simulated second in the recording
 
 
 def play(job: PlayJob) -> dict[str, Any]:
@@ -167,6 +180,7 @@ def play(job: PlayJob) -> dict[str, Any]:
         rrd_path=job.out / f"{robot}.rrd" if job.record else None,
         video_path=job.out / f"{robot}.mp4" if job.video else None,
         progress=bar,
+        record_hz=job.record_hz,
     )
     record = result.to_json()
     record["files"]["json"] = str(job.out / f"{robot}.json")
@@ -177,6 +191,22 @@ def play(job: PlayJob) -> dict[str, Any]:
         f"({result.sim_seconds:.1f} s simulated, {result.wall_seconds:.1f} s wall)"
     )
     return record
+
+
+def _side_by_side_video(results: list[dict[str, Any]], out: Path) -> None:
+    """DIR/side-by-side.mp4: the robots' videos in one frame, in step, each labelled."""
+    from scenarios.observers import ROBOT_LABELS
+    from scenarios.side_by_side import SideBySideError, compose
+
+    videos = [(ROBOT_LABELS.get(r["robot"], r["robot"]), r["files"]["video"])
+              for r in results if r["files"].get("video")]
+    try:
+        path = compose(videos, out / "side-by-side.mp4")
+    except SideBySideError as exc:
+        print(f"no side-by-side video: {exc}", file=sys.stderr)
+        return
+    for r in results:
+        r["files"]["side_by_side"] = str(path)
 
 
 def _belief_text(belief: dict[str, float] | None) -> str:
