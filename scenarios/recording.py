@@ -15,7 +15,9 @@ to the file, so a killed run leaves a file holding every completed turn.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import queue
+import threading
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -33,9 +35,9 @@ STATUS = "status"
 TIMELINE = "sim_time"
 
 POSE_TOL_M = 1e-4
-"""A body's position is rewritten once it moved this far (0.1 mm: invisible in the viewer)."""
+"""Grid of positions: a body's pose is rewritten when it changes cell (0.1 mm: invisible)."""
 QUAT_TOL = 5e-5
-"""... or its quaternion changed this much per component (about 0.01°)."""
+"""... and of quaternion components (about 0.01°)."""
 
 OWNER_COLORS: dict[str, tuple[int, int, int]] = {
     "human": (235, 125, 35),
@@ -337,18 +339,38 @@ class Recorder:
         self._index = np.asarray(self._bodies, dtype=np.intp)
         self._entities = [f"{BODIES}/{_name(model, 'body', b)}" for b in self._bodies]
         self._times = np.empty(flush_every, dtype=np.float64)
-        self._pos = np.empty((flush_every, n, 3), dtype=np.float64)
-        self._quat = np.empty((flush_every, n, 4), dtype=np.float64)
-        self._changed = np.zeros((flush_every, n), dtype=bool)
-        self._last_pos = np.full((n, 3), np.inf)
-        self._last_quat = np.full((n, 4), np.inf)
+        self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float64)
+        self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float64)
+        self._last_cells = np.full((n, 7), np.nan)  # NaN: differs from any first sample
+        self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue()
+        self._job_error: BaseException | None = None
+        self._worker = threading.Thread(target=self._work, name="rrd-writer", daemon=True)
+        self._worker.start()
         self._buffered = 0
         self._samples = 0
         self._rows = 0
         self._time = 0.0
         self._beliefs: dict[str, float] = {}
         self._closed = False
-        self._log_static_scene()
+        self._submit(self._log_static_scene)
+
+    # -- the writer thread ------------------------------------------------------------------
+    def _work(self) -> None:
+        """Runs the queued jobs in order (geometry, pose batches); keeps the first failure."""
+        while (job := self._jobs.get()) is not None:
+            if self._job_error is None:
+                try:
+                    job()
+                except BaseException as exc:  # reported by the next submit or by close
+                    self._job_error = exc
+
+    def _submit(self, job: Callable[[], None]) -> None:
+        """Run `job` on the writer thread, after the jobs before it. The heavy logging (static
+        geometry, pose batches) runs there, mostly while the physics holds no GIL."""
+        if self._job_error is not None:
+            raise RuntimeError(f"the recording writer failed: {self._job_error}") from (
+                self._job_error)
+        self._jobs.put(job)
 
     # -- static geometry -------------------------------------------------------------------
     def _log_static_scene(self) -> None:
@@ -393,7 +415,7 @@ class Recorder:
 
     @property
     def pose_rows(self) -> int:
-        """Transform rows written or buffered so far (over all bodies)."""
+        """Transform rows written so far (over all bodies)."""
         return self._rows
 
     @property
@@ -402,50 +424,62 @@ class Recorder:
         return list(self._entities)
 
     def record_pose(self, data: Any) -> None:
-        """Sample the moving bodies' world poses at `data.time`; only the moved are written."""
+        """Sample the moving bodies' world poses at `data.time` (cheap: a copy; which bodies
+        moved is worked out per batch in `flush`)."""
         row = self._buffered
-        pos, quat = self._pos[row], self._quat[row]
-        np.take(data.xpos, self._index, axis=0, out=pos)
-        np.take(data.xquat, self._index, axis=0, out=quat)
-        changed = self._changed[row]
-        np.greater(np.abs(pos - self._last_pos).max(axis=1), POSE_TOL_M, out=changed)
-        changed |= np.abs(quat - self._last_quat).max(axis=1) > QUAT_TOL
-        self._samples += 1
-        self._time = float(data.time)
-        if not changed.any():
-            return
-        self._last_pos[changed] = pos[changed]
-        self._last_quat[changed] = quat[changed]
-        self._rows += int(changed.sum())
-        self._times[row] = data.time
+        self._pos[row] = data.xpos  # every body: a plain copy is cheaper than picking some
+        self._quat[row] = data.xquat
+        self._time = self._times[row] = data.time
         self._buffered += 1
+        self._samples += 1
         if self._buffered >= self._flush_every:
             self.flush()
 
+    def _moved(self, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """(rows, bodies): whether each sample is written for each body.
+
+        Poses are compared on a grid of `POSE_TOL_M` (and `QUAT_TOL` for quaternions): a row
+        is written when a body's pose changes grid cell, so the pose the viewer holds is never
+        more than one cell from the true one, and a body at rest writes nothing.
+        """
+        cells = np.concatenate([np.floor(pos / POSE_TOL_M), np.floor(quat / QUAT_TOL)], axis=2)
+        previous = np.concatenate([self._last_cells[None], cells[:-1]], axis=0)
+        self._last_cells = cells[-1]
+        return (cells != previous).any(axis=2)
+
     def flush(self) -> None:
-        """Send the buffered poses, one ``send_columns`` call per body that moved."""
+        """Hand the buffered poses to the writer thread (one ``send_columns`` per body that
+        moved) and start a fresh buffer."""
         rows = self._buffered
         if rows == 0:
             return
+        pos, quat = self._pos[:rows, self._index], self._quat[:rows, self._index]
+        times = self._times[:rows]
+        self._times = np.empty_like(self._times)  # the writer keeps the old one
+        self._buffered = 0
+        self._submit(lambda: self._send_poses(pos, quat, times))
+
+    def _send_poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
         rr = self._rr
-        changed = self._changed[:rows]
-        for column in np.flatnonzero(changed.any(axis=0)):
-            mask = changed[:, column]
+        moved = self._moved(pos, quat)
+        self._rows += int(moved.sum())
+        for column in np.flatnonzero(moved.any(axis=0)):
+            mask = moved[:, column]
             self._rec.send_columns(
                 self._entities[column],
-                indexes=[rr.TimeColumn(TIMELINE, duration=self._times[:rows][mask])],
+                indexes=[rr.TimeColumn(TIMELINE, duration=times[mask])],
                 columns=rr.Transform3D.columns(
-                    translation=self._pos[:rows, column][mask].astype(np.float32),
-                    quaternion=self._quat[:rows, column][mask][:, [1, 2, 3, 0]].astype(
+                    translation=pos[:, column][mask].astype(np.float32),
+                    quaternion=quat[:, column][mask][:, [1, 2, 3, 0]].astype(
                         np.float32),  # wxyz -> xyzw
                 ),
             )
-        self._buffered = 0
 
     def checkpoint(self) -> None:
-        """Write everything so far to the file (a killed run keeps it)."""
+        """Have everything so far written to the file, without waiting for it (a killed run
+        keeps what the writers got to; they write within milliseconds)."""
         self.flush()
-        self._rec.flush()
+        self._submit(lambda: self._rec.flush(timeout_sec=0.0))
 
     # -- episode events --------------------------------------------------------------------
     def set_time(self, seconds: float) -> None:
@@ -545,8 +579,13 @@ class Recorder:
         try:
             self.flush()
         finally:
+            self._jobs.put(None)
+            self._worker.join()
             self._rec.flush()
             self._rec.disconnect()
+        if self._job_error is not None:
+            raise RuntimeError(f"the recording writer failed: {self._job_error}") from (
+                self._job_error)
 
     def __enter__(self) -> Recorder:
         return self
