@@ -58,7 +58,7 @@ def _turn_text(actor: str, label: str | None) -> str:
 DEFAULT_RECORD_HZ = 60.0
 """Body poses in the recording per simulated second (smooth in the viewer at a 30th of the
 rows of every 2 ms physics step)."""
-CAMERA_IMAGE_HZ = 5.0
+CAMERA_IMAGE_HZ = 2.0
 """Camera images per simulated second, taken from the video's frames when a video is made
 (a recording alone has no camera view: its own offscreen renderer cost about half a bare
 episode's time, and the 3D scene view shows the same scene)."""

@@ -486,29 +486,34 @@ class Recorder:
         """The time later events are logged at (defaults to the last pose sample's)."""
         self._time = float(seconds)
 
-    def _now(self) -> None:
-        self._rec.set_time(TIMELINE, duration=self._time)
+    def _log(self, entity: str, make: Callable[[], Any]) -> None:
+        """Log `make()` on `entity` at the current time, on the writer thread (building Rerun
+        archetypes costs milliseconds of Python that the physics need not wait for)."""
+        at = self._time
+
+        def job() -> None:
+            self._rec.set_time(TIMELINE, duration=at)  # time is per thread in Rerun
+            self._rec.log(entity, make())
+
+        self._submit(job)
 
     def log_event(self, text: str, level: str = "INFO") -> None:
         """One line in the actions-and-events log, at the current time."""
-        self._now()
-        self._rec.log(LOG, self._rr.TextLog(text, level=level))
+        self._log(LOG, lambda: self._rr.TextLog(text, level=level))
 
     def log_beliefs(
         self, r1: Mapping[str, float] | None, r3: Mapping[str, float] | None
     ) -> None:
         """The R1 and R3 posteriors over the goals at the current time (held until the next)."""
-        self._now()
         for level, belief in (("r1", r1), ("r3", r3)):
             for goal, p in (belief or {}).items():
                 self._beliefs[f"{BELIEF}/{level}/{goal}"] = float(p)
-                self._rec.log(f"{BELIEF}/{level}/{goal}", self._rr.Scalars(float(p)))
+        self.hold_beliefs()
 
     def hold_beliefs(self) -> None:
-        """Repeat the last beliefs at the current time, so the plot runs to the end."""
-        self._now()
+        """(Re)log the last beliefs at the current time, so the plot runs to the end."""
         for entity, p in self._beliefs.items():
-            self._rec.log(entity, self._rr.Scalars(p))
+            self._log(entity, lambda p=p: self._rr.Scalars(p))
 
     def log_symbolic(
         self,
@@ -518,7 +523,6 @@ class Recorder:
         """The canonical structure, cells coloured by owner, once per goal panel, with the
         goal's outline aligned to it. Returns the outlines drawn."""
         rr = self._rr
-        self._now()
         cells = sorted(owners)
         outlines = []
         panels = goals or [("", ())]
@@ -545,31 +549,26 @@ class Recorder:
                 labels_at.append([x0 + width / 2, -0.8, 0.0])
                 labels.append(f"{name}{mark}: {overlap}/{len(form)}")
             x0 += max(width, 3) + GOAL_PANEL_GAP
-        self._rec.log(
-            f"{SYMBOLIC}/cells",
-            rr.Boxes3D(centers=centers, half_sizes=[[0.46] * 3] * len(centers), colors=colors,
-                       fill_mode="solid"),
-        )
-        self._rec.log(
-            f"{SYMBOLIC}/goals",
-            rr.Boxes3D(centers=outline_centers, half_sizes=[[0.5] * 3] * len(outline_centers),
-                       colors=outline_colors, fill_mode="majorwireframe", radii=[0.03]),
-        )
-        self._rec.log(f"{SYMBOLIC}/labels",
-                      rr.Points3D(labels_at, labels=labels, radii=[0.05], show_labels=True,
-                                  colors=[(230, 230, 230)] * len(labels_at)))
+        self._log(f"{SYMBOLIC}/cells", lambda: rr.Boxes3D(
+            centers=centers, half_sizes=[[0.46] * 3] * len(centers), colors=colors,
+            fill_mode="solid"))
+        self._log(f"{SYMBOLIC}/goals", lambda: rr.Boxes3D(
+            centers=outline_centers, half_sizes=[[0.5] * 3] * len(outline_centers),
+            colors=outline_colors, fill_mode="majorwireframe", radii=[0.03]))
+        self._log(f"{SYMBOLIC}/labels", lambda: rr.Points3D(
+            labels_at, labels=labels, radii=[0.05], show_labels=True,
+            colors=[(230, 230, 230)] * len(labels_at)))
         return outlines
 
     def log_status(self, markdown: str) -> None:
         """The text panel: the symbolic state and the last decision (markdown)."""
-        self._now()
-        self._rec.log(STATUS, self._rr.TextDocument(markdown, media_type="text/markdown"))
+        self._log(STATUS, lambda: self._rr.TextDocument(markdown, media_type="text/markdown"))
 
     def log_image(self, rgb: np.ndarray, jpeg_quality: int = 80) -> None:
-        """A camera image at the current time, JPEG-compressed."""
-        self._now()
-        image = self._rr.Image(np.ascontiguousarray(rgb)).compress(jpeg_quality=jpeg_quality)
-        self._rec.log(f"{CAMERA}/image", image)
+        """A camera image at the current time, JPEG-compressed (on the writer thread)."""
+        pixels = np.array(rgb, dtype=np.uint8, order="C")  # a copy: the caller keeps its own
+        self._log(f"{CAMERA}/image",
+                  lambda: self._rr.Image(pixels).compress(jpeg_quality=jpeg_quality))
 
     def close(self) -> None:
         """Flush and close the file (idempotent)."""

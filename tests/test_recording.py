@@ -246,3 +246,18 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     assert sorted(placed) == sorted(st.actor for st in result.steps if st.decision == "place")
     _, status = _column(chunks, "/status", "TextDocument:text")
     assert "Last decision" in status[-1][0] and "built" not in status[-1][0]
+
+
+def test_run_refuses_a_bad_record_rate(capsys: pytest.CaptureFixture) -> None:
+    from scenarios.cli import main
+
+    for bad in ("0", "-5", "5000"):
+        assert main(["run", "corrigibility", "--record-hz", bad]) == 2
+        assert "--record-hz" in capsys.readouterr().err
+
+
+def test_recording_observer_refuses_a_bad_rate(tmp_path: Path) -> None:
+    from scenarios.observers import RecordingObserver
+
+    with pytest.raises(ValueError, match="positive"):
+        RecordingObserver(tmp_path / "x.rrd", tick_hz=0.0)

@@ -3,6 +3,8 @@
 The corrigibility scenario's PPBR episode is played four ways (bare; with the .rrd recording;
 with the MP4 video; with both) and each wall time is reported as a ratio to the bare episode
 measured in the same run. With `--repeat N` each variant runs N times and the minimum counts.
+The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
+variant's wall time.
 """
 
 from __future__ import annotations
@@ -69,6 +71,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             name: {**t, "ratio_to_bare": t["wall_s"] / bare} for name, t in timings.items()
         },
     }
+    from scenarios.video import FPS
+
+    video_wall = timings["video"]["wall_s"]
+    result["video_frames_per_wall_s"] = timings["video"]["sim_s"] * FPS / video_wall
     if not getattr(args, "json", False):
         print(f"episode benchmark: {result['scenario']}, min of {repeat} run(s)")
         print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'sim s':>8}  files")
@@ -77,4 +83,6 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.2f}{t['sim_s']:>8.1f}  "
                   f"{files}")
         print(f"bare physics real-time factor: {result['real_time_factor_bare']:.1f}")
+        print(f"video: {result['video_frames_per_wall_s']:.1f} frames ({FPS} fps of simulated "
+              "time) per wall second")
     return result
