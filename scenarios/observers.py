@@ -179,7 +179,7 @@ class RecordingObserver:
         rec.log_beliefs(s.prior, s.prior)
         outlines = rec.log_symbolic({}, self._forms)
         rec.log_status(_status_text((), {}, self._decision, outlines))
-        rec.checkpoint()
+        rec.checkpoint(wait=False)  # nothing to lose yet
 
     def close(self) -> None:
         if self._recorder is not None:

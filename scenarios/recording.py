@@ -55,6 +55,8 @@ BELIEF_PALETTE: dict[str, tuple[tuple[int, int, int], ...]] = {
 }
 """One colour per goal and level: R3 blues, R1 oranges (goals beyond four cycle)."""
 BELIEF_MARKERS = {"r3": "Circle", "r1": "Square"}
+CHECKPOINT_TIMEOUT_S = 30.0
+"""Longest wait for a checkpoint to reach the file (a stuck disk fails the run loudly)."""
 BACKGROUND = (40, 44, 52)
 """The 3D views' background: dark, so that a light floor or table stands out."""
 FLOOR_HALF_M = 1.2
@@ -475,11 +477,23 @@ class Recorder:
                 ),
             )
 
-    def checkpoint(self) -> None:
-        """Have everything so far written to the file, without waiting for it (a killed run
-        keeps what the writers got to; they write within milliseconds)."""
+    def checkpoint(self, wait: bool = True) -> None:
+        """Have everything so far written to the file; with `wait`, return once it is there
+        (a run killed after that keeps it). Rerun's own non-blocking flush is not enough: its
+        file writer keeps data buffered."""
         self.flush()
-        self._submit(lambda: self._rec.flush(timeout_sec=0.0))
+        done = threading.Event()
+
+        def job() -> None:
+            try:
+                self._rec.flush(timeout_sec=CHECKPOINT_TIMEOUT_S)
+            finally:
+                done.set()
+
+        self._submit(job)
+        if wait and not done.wait(CHECKPOINT_TIMEOUT_S):
+            raise RuntimeError(f"the recording did not reach {self.path} in "
+                               f"{CHECKPOINT_TIMEOUT_S:g} s")
 
     # -- episode events --------------------------------------------------------------------
     def set_time(self, seconds: float) -> None:
