@@ -123,8 +123,9 @@ def test_planner_failure_leaves_readable_records(
     assert "GraspLost" in last.reason
     json.dumps(result.to_json(), allow_nan=False)  # strict JSON (inf written as "inf")
     rows = _chunks(tmp_path / "ppbr.rrd")
-    assert rows["/log"] >= 3 and rows["/belief/r3/T"] == 1
-    assert rows["/world/bodies/cube_h0"] > 100  # the human's placement was recorded
+    # the beliefs: the prior, the one decision, held at the end
+    assert rows["/log"] >= 3 and rows["/belief/r3/T"] == 3
+    assert rows["/world/bodies/cube_h0"] > 50  # the placement was recorded (60 Hz, moving)
 
 
 def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -221,7 +221,7 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     timelines = {name for (entity, static), cs in chunks.items() if not static
                  for c in cs for name in c.to_record_batch().schema.names
                  if name in ("step", "sim_time", "log_time", "log_tick")}
-    assert timelines == {"sim_time", "log_time", "log_tick"}  # the SDK adds the last two
+    assert timelines == {"sim_time", "log_time"}  # the SDK adds log_time
     # poses from t = 0, at most at the 60 Hz rate, and the hand's among them
     samples = result.sim_seconds * 62.5  # the rate the 2 ms physics step allows
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
