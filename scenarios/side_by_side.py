@@ -1,4 +1,4 @@
-"""Several robots' episode videos in one MP4, side by side and in step, each labelled.
+"""Several robots' episode videos in one MP4, side by side and in step, each labelled above.
 
 Frame i of the result holds frame i of every input; an input that ends first holds its last
 frame until the longest ends. ffmpeg does the work in one pass (`tpad` clones the last frame,
@@ -13,8 +13,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-LABEL_HEIGHT = 34
-"""The label strip over each video (pixels)."""
+LABEL_HEIGHT = 32
+"""The label strip above each video (pixels; the frame height stays a multiple of 16)."""
 LABEL_FONT_SIZE = 22
 ENCODER_ARGS = ("-c:v", "libx264", "-preset", "veryfast", "-crf", "20", "-pix_fmt", "yuv420p")
 """A quick preset: the inputs are already compressed once, and this runs after every episode."""
@@ -41,7 +41,7 @@ def _label_png(text: str, width: int, path: Path) -> None:
 
     from scenarios.video import _font
 
-    image = Image.new("RGBA", (width, LABEL_HEIGHT), (15, 15, 15, 200))
+    image = Image.new("RGBA", (width, LABEL_HEIGHT), (15, 15, 15, 255))
     draw = ImageDraw.Draw(image)
     font = _font(LABEL_FONT_SIZE)
     left = (width - draw.textlength(text, font=font)) / 2
@@ -84,7 +84,8 @@ def compose(videos: Sequence[tuple[str, str | Path]], out: str | Path) -> Path:
         graph = []
         for i, probe in enumerate(probes):
             hold = longest - probe[2] + 1.0 / fps
-            graph.append(f"[{i}:v]tpad=stop_mode=clone:stop_duration={hold:.4f}[p{i}]")
+            graph.append(f"[{i}:v]tpad=stop_mode=clone:stop_duration={hold:.4f},"
+                         f"pad=iw:ih+{LABEL_HEIGHT}:0:{LABEL_HEIGHT}[p{i}]")
             graph.append(f"[p{i}][{n + i}:v]overlay=0:0[l{i}]")
         graph.append("".join(f"[l{i}]" for i in range(n)) + f"hstack=inputs={n}[out]")
         partial = out.with_name(out.name + ".partial.mp4")

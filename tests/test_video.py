@@ -131,10 +131,11 @@ def test_side_by_side_is_in_step_and_holds_the_shorter(tmp_path: Path) -> None:
     videos = [("IOC (R1)", tmp_path / "a.mp4"), ("PPBR (R3)", tmp_path / "b.mp4")]
     out = side_by_side.compose(videos, tmp_path / "both.mp4")
     reader = imageio.get_reader(out)
-    assert tuple(reader.get_meta_data()["size"]) == (2 * video.WIDTH, video.HEIGHT)
+    label = side_by_side.LABEL_HEIGHT
+    assert tuple(reader.get_meta_data()["size"]) == (2 * video.WIDTH, video.HEIGHT + label)
     frames = [np.asarray(f).astype(int) for f in reader]
     assert len(frames) == 20
-    below = video.HEIGHT // 2  # under the label strip
+    below = label + 10  # under the label strip
 
     def colour(frame: np.ndarray, half: int) -> np.ndarray:
         return frame[below:, half * video.WIDTH : (half + 1) * video.WIDTH].mean(axis=(0, 1))
@@ -143,8 +144,8 @@ def test_side_by_side_is_in_step_and_holds_the_shorter(tmp_path: Path) -> None:
     assert colour(frames[15], 0) == pytest.approx(green, abs=12)  # in step with its input
     assert colour(frames[3], 1) == pytest.approx(blue, abs=12)
     assert colour(frames[19], 1) == pytest.approx(blue, abs=12)  # the last frame, held
-    strip = frames[5][5:25, 200:440]  # the label: white text on a dark strip over red
-    assert strip.max() > 200 and strip.mean() < 150
+    strip = frames[5][:label, 200:440]  # the label: white text on a dark strip
+    assert strip.max() > 200 and strip.mean() < 100
     assert not list(tmp_path.glob("*.partial.mp4"))
 
 
