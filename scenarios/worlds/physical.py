@@ -107,6 +107,11 @@ class PhysicalWorld:
         self._scene: _Scene | None = None
 
     @property
+    def physics(self) -> World | None:
+        """The MuJoCo world of the episode in progress (None before it begins)."""
+        return None if self._scene is None else self._scene.physics
+
+    @property
     def scene(self) -> _Scene:
         if self._scene is None:
             raise RuntimeError("the physical world has not begun an episode")
