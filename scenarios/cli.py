@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
-from scenarios.commands.parsing import CliError
+from scenarios.commands.parsing import CliError, clip
 
 # Order is the order shown in --help.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -21,8 +23,24 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 
+class UsageError(Exception):
+    """An argument argparse refused; printed as one line, exit 2, like every CliError."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block) that quote input cut to ECHO_LIMIT;
+    its sub-command parsers are of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(self.prog, clip(message))
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="ppbr-sim",
         description=(
             "Pragmatic-Pedagogic Best Response (PPBR) in a MuJoCo block world: a robot arm "
@@ -42,15 +60,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; bad input is one line on stderr and exit 2, before any work starts.
+
+    Floating-point trouble that numpy would only warn about (overflow, invalid, division by
+    zero) is an error inside a command: a warning on stderr beside a result, or NaN in a JSON,
+    would be worse than a clear failure.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"{exc.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            return int(args.func(args) or 0)
     except CliError as exc:
-        print(f"ppbr-sim {args.command}: error: {exc}", file=sys.stderr)
+        print(f"ppbr-sim {args.command}: error: {clip(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print(f"ppbr-sim {args.command}: interrupted", file=sys.stderr)
         return 130
 
 

@@ -8,9 +8,11 @@ runner's do, so the two worlds can be compared step by step.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from scenarios.events import Observer
 from scenarios.loop import play
 from scenarios.observers import ProgressFn, ProgressObserver, RecordingObserver, VideoObserver
 from scenarios.records import EpisodeResult, EpisodeSetup
@@ -47,8 +49,10 @@ def run_episode(
     video_path: str | Path | None = None,
     progress: ProgressFn | None = None,
     policy_seed: int | tuple[int, ...] | None = None,
+    extra_observers: Sequence[Observer] = (),
 ) -> EpisodeResult:
-    """Play one scenario in physics, with the outputs asked for (never raises for faults)."""
+    """Play one scenario in physics, with the outputs asked for (never raises for faults);
+    `extra_observers` (e.g. the run's step journal) see the episode after the built-in ones."""
     observers: list[Any] = []
     video = VideoObserver(video_path) if video_path is not None else None
     if video is not None:
@@ -57,6 +61,7 @@ def run_episode(
         observers.append(RecordingObserver(rrd_path, video.last_frame if video else None))
     if progress is not None:
         observers.append(ProgressObserver(progress))
+    observers.extend(extra_observers)
     seed = scenario.seed if policy_seed is None else policy_seed
     result = play(setup_of(scenario), physical_world(scenario), seed=seed, observers=observers)
     files = {k: str(v) for k, v in (("rrd", rrd_path), ("video", video_path)) if v is not None}

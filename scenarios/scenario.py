@@ -8,15 +8,20 @@ seed) and the seed. Every error names the file and the field it is about.
 from __future__ import annotations
 
 import math
+import os
+import re
 import tomllib
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ppbr.policies import HUMANS, ROBOTS
+from scenarios.commands.parsing import shown
+from scenarios.records import MODEL_KEYS
 from sim.layout import WORKSPACE
 
 CONVENTIONS: tuple[str, ...] = ("paper", "consistent")
@@ -25,6 +30,29 @@ WORKSPACE_X: tuple[float, float] = WORKSPACE.x
 WORKSPACE_Y: tuple[float, float] = WORKSPACE.y
 
 FILES_DIR = Path(__file__).resolve().parent / "files"
+
+SOURCE_LIMIT = 60
+"""Characters of a file name quoted as the source of an error; longer names are cut."""
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+"""A scenario's `name`: it names the output folder out/<name>, so it is a plain name, never a
+path (no separator, no '..', no NUL, nothing hidden)."""
+
+HUMAN_OPTIONS: dict[str, tuple[str, ...]] = {
+    "h2": (),
+    "h0": (),
+    "noisy": ("epsilon",),
+    "scripted": ("script",),
+}
+"""The options each human model takes in `human_options` (ppbr.policies.make_human)."""
+
+ROBOT_OPTIONS: tuple[str, ...] = ("prefer", "abstain_off_model")
+"""The options every robot model takes in `robot_options` (the oracle also takes
+`true_goal`, by default the scenario's)."""
+
+MAX_LABEL_SIZE = 7
+"""Goal sizes up to which `prefer` and `script` labels are checked against every label that
+can occur (the enumeration of all smaller structures grows fast beyond this)."""
 
 _KNOWN_KEYS: frozenset[str] = frozenset(
     {
@@ -131,13 +159,17 @@ class Scenario:
         if true_goal is not None:
             if true_goal not in self.goals:
                 raise ScenarioError(
-                    f"{self.source}: field 'true_goal': {true_goal!r} is not one of the goals "
+                    f"{self.source}: field 'true_goal': {shown(true_goal)} is not one of the goals "
                     f"{list(self.goals)}"
                 )
             changes["true_goal"] = true_goal
         if prior is not None:
             changes["prior"] = _first_goal_prior(prior, self.prior, self.source)
-        return replace(self, **changes)
+        changed = replace(self, **changes)
+        library_goals = all(_library_goal_size(g) is not None for g in self.goals)
+        if changes.keys() & {"robot", "human", "true_goal"} and library_goals:
+            check_players(changed, robots=(changed.robot,) if robot is not None else None)
+        return changed
 
 
 def _inset(bounds: tuple[float, float], margin: float = 0.03) -> tuple[float, float]:
@@ -146,15 +178,30 @@ def _inset(bounds: tuple[float, float], margin: float = 0.03) -> tuple[float, fl
 
 def scenario_path(name_or_path: str) -> Path:
     """Resolve a shipped scenario name (``corrigibility``) or a path to a TOML file."""
+    if "\0" in name_or_path:
+        raise ScenarioError(f"scenario {shown(name_or_path)}: a name or path has no NUL byte")
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise ScenarioError(f"scenario file {name_or_path!r} does not exist")
+    try:
+        exists, is_dir = candidate.exists(), candidate.is_dir()
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise ScenarioError(
+            f"scenario file {shown(name_or_path)}: {exc.strerror or exc}"
+        ) from None
+    if candidate.suffix == ".toml" or exists or os.sep in name_or_path:
+        if is_dir:
+            raise ScenarioError(f"scenario file {shown(name_or_path)} is a folder, not a file")
+        if not exists:
+            raise ScenarioError(f"scenario file {shown(name_or_path)} does not exist")
         return candidate
     shipped = FILES_DIR / f"{name_or_path}.toml"
-    if not shipped.is_file():
+    try:
+        found = shipped.is_file()
+    except OSError:
+        found = False
+    if not found:
         raise ScenarioError(
-            f"unknown scenario {name_or_path!r}; shipped scenarios: {', '.join(shipped_names())}"
+            f"unknown scenario {shown(name_or_path)}; shipped scenarios: "
+            f"{', '.join(shipped_names())}, or a path to a .toml file"
         )
     return shipped
 
@@ -165,13 +212,25 @@ def shipped_names() -> list[str]:
 
 
 def load(name_or_path: str, known_goals: Collection[str] | None = None) -> Scenario:
-    """Read and validate a scenario by shipped name or path."""
+    """Read and validate a scenario by shipped name or path (ScenarioError for any problem:
+    unreadable, not UTF-8, not TOML, or a bad field)."""
     path = scenario_path(name_or_path)
+    source = path.name if len(path.name) <= SOURCE_LIMIT else path.name[:SOURCE_LIMIT] + "..."
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot read the file: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            f"{source}: not UTF-8 text (byte {exc.start}: {shown(data[exc.start:exc.start + 4])})"
+        ) from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from exc
-    return from_dict(raw, source=path.name, known_goals=known_goals)
+        raise ScenarioError(f"{source}: not valid TOML: {shown(str(exc))[1:-1]}") from None
+    return from_dict(raw, source=source, known_goals=known_goals)
 
 
 def _library_goal_size(goal: str) -> int | None:
@@ -205,9 +264,10 @@ def from_dict(
     unknown = sorted(set(raw) - _KNOWN_KEYS)
     if unknown:
         raise ScenarioError(
-            f"{source}: unknown field {unknown[0]!r}; fields are {', '.join(sorted(_KNOWN_KEYS))}"
+            f"{source}: unknown field {shown(unknown[0])}; fields are "
+            f"{', '.join(sorted(_KNOWN_KEYS))}"
         )
-    name = _string(_required(raw, "name", source), source, "name")
+    name = _name(_required(raw, "name", source), source)
     goals = _goal_list(_required(raw, "goals", source), source, known_goals)
     if goal_sizes is None and known_goals is None:
         goal_sizes = _library_goal_size
@@ -218,14 +278,21 @@ def from_dict(
                 f"{source}: field 'goals': all goals must have the same number of blocks, "
                 f"got {sizes}"
             )
+    if known_goals is None:
+        from ppbr.blocks import BlocksError, goal_set
+
+        try:
+            goal_set(goals)
+        except BlocksError as exc:  # e.g. L and J: one shape up to the symmetry group
+            raise ScenarioError(f"{source}: field 'goals': {shown(str(exc))[1:-1]}") from None
     true_goal = _string(_required(raw, "true_goal", source), source, "true_goal")
     if true_goal not in goals:
         raise ScenarioError(
-            f"{source}: field 'true_goal': {true_goal!r} is not one of the goals {list(goals)}"
+            f"{source}: field 'true_goal': {shown(true_goal)} is not one of the goals {list(goals)}"
         )
     prior = _prior(_required(raw, "prior", source), goals, source)
     anchor = _anchor(raw.get("anchor", "random"), source)
-    return Scenario(
+    scenario = Scenario(
         name=name,
         goals=goals,
         true_goal=true_goal,
@@ -244,6 +311,124 @@ def from_dict(
         source=source,
         robots=_robot_list(raw.get("robots", []), source),
     )
+    if known_goals is None:  # the library's goals: the players can be built and checked
+        check_players(scenario)
+    return scenario
+
+
+def _name(value: Any, source: str) -> str:
+    name = _string(value, source, "name")
+    if not NAME_PATTERN.fullmatch(name) or ".." in name:
+        raise ScenarioError(
+            f"{source}: field 'name': {shown(name)} is not a plain name: 1 to 64 letters, "
+            "digits, '-', '_' or '.', starting with a letter or digit, no '..' (it names the "
+            "output folder out/<name>)"
+        )
+    return name
+
+
+@lru_cache(maxsize=8)
+def action_labels(size: int) -> frozenset[str]:
+    """Every action label that can occur while building a structure of `size` blocks: the
+    labels of A(s) at every buildable structure s of fewer blocks."""
+    from ppbr.blocks import actions, enumerate_structures
+
+    return frozenset(
+        a.label for k in range(size) for s in enumerate_structures(k) for a in actions(s)
+    )
+
+
+def _labels(value: Any, source: str, key: str, size: int | None) -> list[str]:
+    """A non-empty list of action labels, each one that can occur at goals of `size`."""
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise ScenarioError(
+            f"{source}: field {key!r}: expected a non-empty list of action labels, "
+            f"got {shown(value)}"
+        )
+    if size is not None and size <= MAX_LABEL_SIZE:
+        known = action_labels(size)
+        for label in value:
+            if label not in known:
+                some = ", ".join(sorted(known, key=lambda x: (len(x), x))[:6])
+                raise ScenarioError(
+                    f"{source}: field {key!r}: {shown(label)} is no action label of these "
+                    f"goals' states (e.g. {some}; `ppbr-sim analyze --goals ... --state ...` "
+                    "lists the actions of a state)"
+                )
+    return list(value)
+
+
+def _model_keys_refused(options: Mapping[str, Any], source: str, key: str) -> None:
+    repeated = sorted(set(options) & set(MODEL_KEYS))
+    if repeated:
+        raise ScenarioError(
+            f"{source}: field '{key}.{repeated[0]}': set {', '.join(MODEL_KEYS)} at the top "
+            "level of the file (both players share them), not in {key}"
+        )
+
+
+def check_players(scenario: Scenario, robots: tuple[str, ...] | None = None) -> None:
+    """Check the human's and every robot's options, then build each model with
+    `ppbr.policies.make_human/make_robot` exactly as the loop will: a scenario that passes
+    cannot fail on its options once the simulation runs."""
+    from ppbr.policies import make_human, make_robot
+
+    source = scenario.source
+    size = _library_goal_size(scenario.goals[0])
+    human_opts = dict(scenario.human_options)
+    _model_keys_refused(human_opts, source, "human_options")
+    allowed = HUMAN_OPTIONS.get(scenario.human, ())
+    for key in human_opts:
+        if key not in allowed:
+            takes = ", ".join(allowed) or "no options"
+            raise ScenarioError(
+                f"{source}: field 'human_options.{shown(key)[1:-1]}': human "
+                f"{scenario.human!r} takes {takes}"
+            )
+    if scenario.human == "noisy" and "epsilon" in human_opts:
+        _unit_interval(human_opts["epsilon"], source, "human_options.epsilon")
+    if scenario.human == "scripted":
+        if "script" not in human_opts:
+            raise ScenarioError(
+                f"{source}: field 'human_options.script': the scripted human needs "
+                "script = [action labels, one per human turn]"
+            )
+        _labels(human_opts["script"], source, "human_options.script", size)
+    robot_opts = dict(scenario.robot_options)
+    _model_keys_refused(robot_opts, source, "robot_options")
+    if "prefer" in robot_opts:
+        _labels(robot_opts["prefer"], source, "robot_options.prefer", size)
+    if "abstain_off_model" in robot_opts and not isinstance(robot_opts["abstain_off_model"], bool):
+        raise ScenarioError(
+            f"{source}: field 'robot_options.abstain_off_model': expected true or false, "
+            f"got {shown(robot_opts['abstain_off_model'])}"
+        )
+    players = robots if robots is not None else tuple(dict.fromkeys(
+        (scenario.robot, *scenario.robots)))
+    for key in robot_opts:
+        if key == "true_goal" and set(players) == {"oracle"}:
+            continue
+        if key not in ROBOT_OPTIONS:
+            takes = ", ".join(ROBOT_OPTIONS) + (" (the oracle also true_goal)")
+            raise ScenarioError(
+                f"{source}: field 'robot_options.{shown(key)[1:-1]}': the robots take {takes}"
+            )
+    model = scenario.model()
+    try:
+        make_human(scenario.human, scenario.goals, scenario.true_goal,
+                   **{**model, **human_opts})
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"{source}: field 'human_options': {shown(str(exc))[1:-1]}") from None
+    for robot in players:
+        options = {**model, **robot_opts}
+        if robot == "oracle":
+            options.setdefault("true_goal", scenario.true_goal)
+        try:
+            make_robot(robot, scenario.goals, scenario.prior_dict(), **options)
+        except (ValueError, TypeError) as exc:
+            raise ScenarioError(
+                f"{source}: field 'robot_options' (robot {robot!r}): {shown(str(exc))[1:-1]}"
+            ) from None
 
 
 def _robot_list(value: Any, source: str) -> tuple[str, ...]:
@@ -251,7 +436,7 @@ def _robot_list(value: Any, source: str) -> tuple[str, ...]:
         raise ScenarioError(f"{source}: field 'robots': expected a list of robot models")
     robots = tuple(_choice(r, ROBOTS, source, "robots") for r in value)
     if len(set(robots)) != len(robots):
-        raise ScenarioError(f"{source}: field 'robots': duplicate robot in {list(robots)}")
+        raise ScenarioError(f"{source}: field 'robots': duplicate robot in {shown(list(robots))}")
     return robots
 
 
@@ -263,14 +448,17 @@ def _required(raw: Mapping[str, Any], key: str, source: str) -> Any:
 
 def _string(value: Any, source: str, key: str, allow_empty: bool = False) -> str:
     if not isinstance(value, str) or (not value and not allow_empty):
-        raise ScenarioError(f"{source}: field {key!r}: expected a non-empty string, got {value!r}")
+        raise ScenarioError(
+            f"{source}: field {key!r}: expected a non-empty string, got {shown(value)}"
+        )
     return value
 
 
 def _choice(value: Any, options: tuple[str, ...], source: str, key: str) -> str:
     if value not in options:
         raise ScenarioError(
-            f"{source}: field {key!r}: unknown value {value!r}; choose from {', '.join(options)}"
+            f"{source}: field {key!r}: unknown value {shown(value)}; "
+            f"choose from {', '.join(options)}"
         )
     return str(value)
 
@@ -279,7 +467,7 @@ def _number(value: Any, source: str, key: str) -> float:
     if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
         return math.inf
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ScenarioError(f"{source}: field {key!r}: expected a number, got {value!r}")
+        raise ScenarioError(f"{source}: field {key!r}: expected a number, got {shown(value)}")
     if math.isnan(value):
         raise ScenarioError(f"{source}: field {key!r}: NaN is not allowed")
     return float(value)
@@ -301,30 +489,33 @@ def _unit_interval(value: Any, source: str, key: str) -> float:
 
 def _integer(value: Any, source: str, key: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ScenarioError(f"{source}: field {key!r}: expected an integer >= 0, got {value!r}")
+        raise ScenarioError(
+            f"{source}: field {key!r}: expected an integer >= 0, got {shown(value)}"
+        )
     return int(value)
 
 
 def _table(value: Any, source: str, key: str) -> dict[str, Any]:
     if not isinstance(value, Mapping):
-        raise ScenarioError(f"{source}: field {key!r}: expected a table, got {value!r}")
+        raise ScenarioError(f"{source}: field {key!r}: expected a table, got {shown(value)}")
     return dict(value)
 
 
 def _goal_list(value: Any, source: str, known: Collection[str] | None) -> tuple[str, ...]:
     if not isinstance(value, list) or len(value) < 2:
         raise ScenarioError(
-            f"{source}: field 'goals': expected a list of at least two goal names, got {value!r}"
+            f"{source}: field 'goals': expected a list of at least two goal names, "
+            f"got {shown(value)}"
         )
     goals = tuple(_string(g, source, "goals") for g in value)
     if len(set(goals)) != len(goals):
-        raise ScenarioError(f"{source}: field 'goals': duplicate goal in {list(goals)}")
+        raise ScenarioError(f"{source}: field 'goals': duplicate goal in {shown(list(goals))}")
     for goal in goals:
         found = goal in known if known is not None else _library_goal_size(goal) is not None
         if not found:
             choices = ", ".join(sorted(known)) if known is not None else _library_names()
             raise ScenarioError(
-                f"{source}: field 'goals': unknown goal {goal!r}; the library has {choices}"
+                f"{source}: field 'goals': unknown goal {shown(goal)}; the library has {choices}"
             )
     return goals
 
@@ -347,7 +538,7 @@ def _prior(value: Any, goals: tuple[str, ...], source: str) -> tuple[float, ...]
         numbers = [_number(v, source, "prior") for v in value]
     else:
         raise ScenarioError(
-            f"{source}: field 'prior': expected a table goal = p or a list, got {value!r}"
+            f"{source}: field 'prior': expected a table goal = p or a list, got {shown(value)}"
         )
     if any(not (0.0 <= p < math.inf) for p in numbers):
         raise ScenarioError(f"{source}: field 'prior': probabilities must be >= 0, got {numbers}")
@@ -360,7 +551,7 @@ def _prior(value: Any, goals: tuple[str, ...], source: str) -> tuple[float, ...]
 
 def _first_goal_prior(p: float, prior: tuple[float, ...], source: str) -> tuple[float, ...]:
     if not isinstance(p, int | float) or math.isnan(p) or not 0.0 <= p <= 1.0:
-        raise ScenarioError(f"{source}: --prior must be a probability in [0, 1], got {p!r}")
+        raise ScenarioError(f"{source}: --prior must be a probability in [0, 1], got {shown(p)}")
     rest = prior[1:]
     total = sum(rest)
     shares = [r / total for r in rest] if total > 0 else [1.0 / len(rest)] * len(rest)
@@ -373,11 +564,11 @@ def _anchor(value: Any, source: str) -> Anchor | None:
     if not isinstance(value, Mapping):
         raise ScenarioError(
             f"{source}: field 'anchor': expected \"random\" or a table {{x, y, yaw_deg}}, "
-            f"got {value!r}"
+            f"got {shown(value)}"
         )
     extra = sorted(set(value) - {"x", "y", "yaw_deg"})
     if extra:
-        raise ScenarioError(f"{source}: field 'anchor': unknown key {extra[0]!r}")
+        raise ScenarioError(f"{source}: field 'anchor': unknown key {shown(extra[0])}")
     x = _number(_required(value, "x", f"{source}: anchor"), source, "anchor.x")
     y = _number(_required(value, "y", f"{source}: anchor"), source, "anchor.y")
     yaw = _number(value.get("yaw_deg", 0.0), source, "anchor.yaw_deg")

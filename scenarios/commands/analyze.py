@@ -25,6 +25,7 @@ from scenarios.commands.parsing import (
     parse_beta,
     parse_gamma,
     parse_prior,
+    shown,
     split_names,
 )
 from scenarios.commands.posterior import make_game
@@ -130,7 +131,10 @@ def _state_name(state: tuple) -> str:
 def analysis(args: argparse.Namespace) -> dict[str, Any]:
     """The command's JSON object."""
     if args.convention not in CONVENTIONS:
-        raise CliError(f"unknown convention {args.convention!r}; choose from {CONVENTIONS}")
+        raise CliError(
+            f"--convention: unknown convention {shown(args.convention)}; "
+            f"choose from {', '.join(CONVENTIONS)}"
+        )
     beta_h = parse_beta(args.beta_h, "--beta-h")
     beta_r = parse_beta(args.beta_r, "--beta-r")
     first = parse_prior(args.prior)

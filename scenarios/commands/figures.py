@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
+import os
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -13,12 +16,15 @@ import numpy as np
 
 from ppbr.levels import CONVENTIONS, r1_posterior, r3_posterior
 from ppbr.paper_game import paper_game
-from scenarios.commands.parsing import CliError
+from scenarios.commands.parsing import CliError, shown
+from scenarios.journal import check_writable, write_text_atomic
 
 SIDE, T = 0, 0  # the observed action and the goal whose posterior the figures show
 FIG1_BETA_H: tuple[float, ...] = (1.0, 10.0, 100.0, 1e3, 1e4)
 FIG2_PRIORS: tuple[float, ...] = (0.01, 0.1, 0.25, 0.5, 0.75)
 HEATMAP_PRIOR = 0.01
+MAX_RESOLUTION = 1000
+"""Grid points per axis at most: the heatmap costs resolution² posteriors (minutes at 1000)."""
 HYPER_LABEL = r"hyperbolic regime (leading order): $\beta^H \propto 1/\beta^R$"
 EXPO_LABEL = r"exponential regime (leading order): $\beta^H \propto e^{\beta^R \kappa}$"
 CONVENTION_NOTE = {
@@ -104,10 +110,12 @@ def heatmap(n: int, convention: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[float]]) -> None:
-    with path.open("w", newline="") as stream:
-        writer = csv.writer(stream)
-        writer.writerow(header)
-        writer.writerows(rows)
+    """Write a CSV atomically (never a half-written file, whatever stops the command)."""
+    stream = io.StringIO(newline="")
+    writer = csv.writer(stream)
+    writer.writerow(header)
+    writer.writerows(rows)
+    write_text_atomic(path, stream.getvalue())
 
 
 def _shades(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -123,8 +131,14 @@ def _save(fig: Any, png: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig.tight_layout()
-    fig.savefig(png, dpi=130)
-    plt.close(fig)
+    fd, tmp = tempfile.mkstemp(dir=png.parent, prefix=f".{png.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=130)
+        os.replace(tmp, png)  # atomic: the old figure or the new one, never half of one
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+        plt.close(fig)
     return png
 
 
@@ -226,16 +240,31 @@ def write_figures(out: Path, resolution: int, convention: str) -> list[Path]:
     return paths
 
 
+def prepare_folder(text: str) -> Path:
+    """--out as a folder that exists and can be written, checked before any figure is made."""
+    out = Path(text)
+    try:
+        if out.exists() and not out.is_dir():
+            raise CliError(f"--out {shown(text)} exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        check_writable(out)
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise CliError(f"--out {shown(text)} cannot be written: {reason}") from None
+    return out
+
+
 def _run(args: argparse.Namespace) -> int:
     if args.convention not in CONVENTIONS:
         raise CliError(
-            f"unknown convention {args.convention!r}; choose from {', '.join(CONVENTIONS)}"
+            f"--convention: unknown convention {shown(args.convention)}; "
+            f"choose from {', '.join(CONVENTIONS)}"
         )
-    if args.resolution < 4:
-        raise CliError(f"--resolution must be at least 4, got {args.resolution}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out {str(out)!r} exists and is not a folder")
+    if not 4 <= args.resolution <= MAX_RESOLUTION:
+        raise CliError(
+            f"--resolution must be between 4 and {MAX_RESOLUTION}, got {args.resolution}"
+        )
+    out = prepare_folder(args.out)
     for path in write_figures(out, args.resolution, args.convention):
         print(path)
     return 0

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import math
+import re
 
 ECHO_LIMIT = 100
 """Characters of a bad value echoed in an error message; longer input is cut."""
+MESSAGE_LIMIT = 400
+"""Characters of a whole error line; a library's message that quotes a long value is cut."""
+_LONG_QUOTE = re.compile(r"'((?:[^'\\\n]|\\.){" + str(ECHO_LIMIT) + r",})'")
 
 
 class CliError(Exception):
@@ -16,6 +20,14 @@ def shown(text: object) -> str:
     """A value as an error message quotes it: repr, cut to `ECHO_LIMIT` characters."""
     quoted = repr(text)
     return quoted if len(quoted) <= ECHO_LIMIT else quoted[: ECHO_LIMIT - 3] + "..."
+
+
+def clip(message: str) -> str:
+    """An error message as one line: quoted values longer than ECHO_LIMIT cut, newlines
+    folded, the whole cut to MESSAGE_LIMIT."""
+    text = _LONG_QUOTE.sub(lambda m: m.group(0)[: ECHO_LIMIT - 4] + "...'", message)
+    text = " ".join(text.split())
+    return text if len(text) <= MESSAGE_LIMIT else text[: MESSAGE_LIMIT - 3] + "..."
 
 
 def parse_beta(text: str, flag: str) -> float:
@@ -62,3 +74,9 @@ def check_count(value: int | None, flag: str, least: int) -> None:
     """An integer option that must be at least `least` (None: not given)."""
     if value is not None and value < least:
         raise CliError(f"{flag} must be at least {least}, got {value}")
+
+
+def check_seed(value: int | None, flag: str = "--seed") -> None:
+    """A seed: an integer >= 0 (None: not given); numpy refuses negative seeds."""
+    if value is not None and value < 0:
+        raise CliError(f"{flag} must be an integer >= 0, got {value}")

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.commands.parsing import CliError
+from scenarios.commands.parsing import check_count, check_seed
 
 Cell = tuple[int, int, int]
 FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
@@ -72,10 +72,9 @@ class Tally:
 
 
 def _run(args: argparse.Namespace) -> int:
-    if args.trials < 1:
-        raise CliError(f"--trials must be at least 1, got {args.trials}")
-    if args.start < 0:
-        raise CliError(f"--start must be at least 0, got {args.start}")
+    check_count(args.trials, "--trials", 1)
+    check_count(args.start, "--start", 0)
+    check_seed(args.seed, "--seed")
     outcome = run_trials(args.trials, args.seed, progress=_stderr, start=args.start)
     if args.json:
         print(json.dumps(outcome.to_json(), indent=2))

@@ -10,7 +10,7 @@ from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS, off_model, r1_posterior, r3_policy, r3_posterior
 from ppbr.paper_game import paper_game
 from ppbr.report import beta_json
-from scenarios.commands.parsing import CliError, parse_beta, parse_prior
+from scenarios.commands.parsing import CliError, parse_beta, parse_prior, shown
 
 GAMES: tuple[str, ...] = ("paper",)
 
@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def make_game(name: str, prior: float) -> AssistanceGame:
     """A named game at a prior."""
     if name not in GAMES:
-        raise CliError(f"unknown game {name!r}; choose from {', '.join(GAMES)}")
+        raise CliError(f"--game: unknown game {shown(name)}; choose from {', '.join(GAMES)}")
     return paper_game(prior)
 
 
@@ -50,14 +50,16 @@ def posterior_result(args: argparse.Namespace) -> dict[str, object]:
     """The command's JSON object."""
     if args.convention not in CONVENTIONS:
         raise CliError(
-            f"unknown convention {args.convention!r}; choose from {', '.join(CONVENTIONS)}"
+            f"--convention: unknown convention {shown(args.convention)}; "
+            f"choose from {', '.join(CONVENTIONS)}"
         )
     beta_h = parse_beta(args.beta_h, "--beta-h")
     beta_r = parse_beta(args.beta_r, "--beta-r")
     game = make_game(args.game, parse_prior(args.prior))
     if args.action not in game.human_actions:
         raise CliError(
-            f"unknown action {args.action!r}; choose from {', '.join(game.human_actions)}"
+            f"--action: unknown action {shown(args.action)}; "
+            f"choose from {', '.join(game.human_actions)}"
         )
     a = game.human_index(args.action)
     try:

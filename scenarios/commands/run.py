@@ -8,17 +8,31 @@ side by side.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import ctypes
 import json
 import multiprocessing
+import multiprocessing.connection
+import multiprocessing.process
 import os
+import signal
 import sys
+import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from scenarios.commands.parsing import CliError
+from scenarios.commands.parsing import CliError, check_count, check_seed, shown
+from scenarios.journal import (
+    JOURNAL_SUFFIX,
+    JournalObserver,
+    check_writable,
+    dumps,
+    jsonable,
+    write_json,
+)
 
 ROBOT_CHOICES = ("ppbr", "ioc", "oracle", "prior-only")
 
@@ -30,7 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Play a scenario (a shipped name such as 'corrigibility', or a TOML path) in "
         "MuJoCo: the simulated human places through its hand, the robot perceives, infers and "
         "places with the arm. Writes DIR/<robot>.rrd and DIR/<robot>.json (and DIR/<robot>.mp4 "
-        "with --video).",
+        "with --video), and DIR/<robot>.steps.jsonl as it goes: one flushed JSON line per turn, "
+        "so a killed run still leaves what it did. Everything (the scenario file, its options, "
+        "the arguments, DIR) is checked before the simulation starts. DIR that already holds "
+        "results is refused unless --force. Ctrl-C (or SIGTERM) stops every robot within "
+        "seconds; each unfinished episode's JSON then says status \"interrupted\" and where.",
     )
     parser.add_argument("scenario", metavar="SCENARIO", help="shipped scenario name or .toml path")
     parser.add_argument(
@@ -45,8 +63,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=None, help="seed (default: the file's)")
     parser.add_argument(
         "--out", type=Path, default=None, metavar="DIR",
-        help="output directory (default: out/<scenario>)",
+        help="output directory (default: out/<scenario name>); must not hold an earlier "
+        "run's results unless --force",
     )
+    parser.add_argument(
+        "--force", action="store_true",
+        help="replace the results of an earlier run in DIR (its <robot>.json, .rrd, .mp4 and "
+        ".steps.jsonl files, removed before this run starts); without it such a DIR is refused",
+    )  # fmt: skip
     parser.add_argument("--video", action="store_true", help="also render DIR/<robot>.mp4")
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -65,9 +89,16 @@ def _robots(args: argparse.Namespace, default: tuple[str, ...]) -> tuple[str, ..
     if not args.robot:
         return default
     robots = tuple(r.strip() for item in args.robot for r in item.split(",") if r.strip())
+    if not robots:
+        raise CliError(
+            f"--robot names no robot (got {shown(','.join(args.robot))}); choose from "
+            f"{', '.join(ROBOT_CHOICES)}"
+        )
     for robot in robots:
         if robot not in ROBOT_CHOICES:
-            raise CliError(f"unknown robot {robot!r}; choose from {', '.join(ROBOT_CHOICES)}")
+            raise CliError(
+                f"--robot: unknown robot {shown(robot)}; choose from {', '.join(ROBOT_CHOICES)}"
+            )
     return tuple(dict.fromkeys(robots))
 
 
@@ -107,42 +138,218 @@ class ProgressBar:
         self.stream.flush()
 
 
+INTERRUPTED_EXIT = 130
+"""Exit status of a worker (and of the command) stopped by SIGINT or SIGTERM (128 + SIGINT)."""
+STOP_GRACE_S = 10.0
+"""After an interrupt, seconds a worker gets to record its episode as interrupted and close
+its recording before it is killed."""
+PARENT_POLL_S = 0.5
+"""How often a worker checks that the process that started it is still alive."""
+ORPHAN_GRACE_S = 10.0
+"""Seconds an orphaned worker gets to write its interrupted record before it exits anyway."""
+PR_SET_PDEATHSIG = 1
+"""Linux prctl option: the signal the kernel sends a process when its parent dies."""
+RESULT_SUFFIXES: tuple[str, ...] = (".json", ".rrd", ".mp4", JOURNAL_SUFFIX)
+"""The files a run writes per robot: DIR/<robot><suffix>."""
+
+
 def _run(args: argparse.Namespace) -> int:
+    jobs, out, workers, name = _validated(args)
+    _prepare_out(out, args.force)
+    with _sigterm_interrupts():
+        try:
+            if workers == 1:
+                for job in jobs:
+                    play(job)
+            else:
+                _play_in_workers(jobs, workers)
+        except KeyboardInterrupt:
+            results = [r for r in map(_read_record, jobs) if r is not None]
+            if results:
+                print(side_by_side(name, results))
+            unplayed = [j.scenario.robot for j in jobs if not _json_path(j).exists()]
+            if unplayed:
+                print(f"not played (interrupted first): {', '.join(unplayed)}", file=sys.stderr)
+            raise
+    results = [_read_record(job) or _missing_record(job) for job in jobs]
+    if args.json:
+        print(dumps({"scenario": name, "runs": results}))
+    else:
+        print(side_by_side(name, results))
+    return 0 if all(r["status"] == "ok" for r in results) else 1
+
+
+def _validated(args: argparse.Namespace) -> tuple[list[PlayJob], Path, int, str]:
+    """Every argument and the whole scenario checked, before anything is written or run."""
     from scenarios.scenario import ScenarioError, load
 
-    if args.seed is not None and args.seed < 0:
-        raise CliError(f"--seed must be >= 0, got {args.seed}")
-    if args.workers is not None and args.workers < 1:
-        raise CliError(f"--workers must be at least 1, got {args.workers}")
+    check_seed(args.seed, "--seed")
+    check_count(args.workers, "--workers", 1)
     try:
         base = load(args.scenario)
         base = base.with_overrides(prior=args.prior, seed=args.seed)
+        robots = _robots(args, base.run_robots())
+        scenarios = [base.with_overrides(robot=robot) for robot in robots]
     except ScenarioError as exc:
         raise CliError(str(exc)) from exc
-    robots = _robots(args, base.run_robots())
     out = args.out if args.out is not None else Path("out") / base.name
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CliError(f"cannot create --out directory {str(out)!r}: {exc}") from exc
-
-    workers = args.workers or min(len(robots), os.cpu_count() or 1)
+    workers = min(args.workers or os.cpu_count() or 1, len(robots))
     jobs = [
-        PlayJob(base.with_overrides(robot=robot), out, args.video, not args.no_record, workers == 1)
-        for robot in robots
+        PlayJob(scenario, out, args.video, not args.no_record, workers == 1)
+        for scenario in scenarios
     ]
-    if workers == 1:
-        results = [play(job) for job in jobs]
-    else:
-        # Spawned, not forked: each worker opens its own EGL context for the video.
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            results = list(pool.map(play, jobs))
-    if args.json:
-        print(json.dumps({"scenario": base.name, "runs": results}, indent=2))
-    else:
-        print(side_by_side(base.name, results))
-    return 0 if all(r["status"] == "ok" for r in results) else 1
+    return jobs, out, workers, base.name
+
+
+def _prepare_out(out: Path, force: bool) -> None:
+    """Create DIR and prove it writable before any work; refuse to mix with earlier results
+    unless --force, which removes them first (so no new partial file sits beside an old one)."""
+    try:
+        if out.exists() and not out.is_dir():
+            raise CliError(f"--out {shown(str(out))} exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        check_writable(out)
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise CliError(f"--out {shown(str(out))} cannot be written: {reason}") from None
+    old = [
+        out / f"{robot}{suffix}"
+        for robot in ROBOT_CHOICES
+        for suffix in RESULT_SUFFIXES
+        if (out / f"{robot}{suffix}").exists()
+    ]
+    if old and not force:
+        names = ", ".join(p.name for p in old[:4]) + (", ..." if len(old) > 4 else "")
+        raise CliError(
+            f"--out {shown(str(out))} already holds the results of a run ({names}); pass "
+            "--force to replace them, or choose another --out"
+        )
+    for path in old:
+        try:
+            path.unlink()
+        except OSError as exc:
+            raise CliError(f"--force: cannot remove {shown(str(path))}: {exc.strerror}") from None
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM stops the run like Ctrl-C (main thread only: signals are set there)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+class _InterruptOnce:
+    """A SIGINT/SIGTERM handler that raises KeyboardInterrupt once and ignores the rest, so a
+    second signal (the terminal's Ctrl-C and the parent's forwarded one) cannot cut short the
+    writing of the interrupted record."""
+
+    def __init__(self) -> None:
+        self.fired = False
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        if not self.fired:
+            self.fired = True
+            raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _interrupt_once() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    handler = _InterruptOnce()
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def _play_in_workers(jobs: list[PlayJob], workers: int) -> None:
+    """Each job in its own spawned process, at most `workers` at once. Each worker writes its
+    own JSON; on an interrupt every running worker is told to stop (SIGINT), given
+    STOP_GRACE_S to record its episode as interrupted, then killed; none outlives the run."""
+    # Spawned, not forked: each worker opens its own EGL context for the video.
+    context = multiprocessing.get_context("spawn")
+    pending = list(jobs)
+    running: list[multiprocessing.process.BaseProcess] = []
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                job = pending.pop(0)
+                process = context.Process(
+                    target=_worker_main, args=(job, os.getpid()),
+                    name=f"ppbr-run-{job.scenario.robot}",
+                )  # fmt: skip
+                process.start()
+                running.append(process)
+            multiprocessing.connection.wait([p.sentinel for p in running], timeout=1.0)
+            for process in [p for p in running if not p.is_alive()]:
+                process.join()
+                running.remove(process)
+    except BaseException:
+        _stop(running)
+        raise
+
+
+def _stop(processes: list[multiprocessing.process.BaseProcess]) -> None:
+    """SIGINT each live worker, wait up to STOP_GRACE_S, kill what is left (a second Ctrl-C
+    kills at once)."""
+    for process in processes:
+        if process.is_alive() and process.pid is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(process.pid, signal.SIGINT)
+    deadline = time.monotonic() + STOP_GRACE_S
+    try:
+        for process in processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+    except KeyboardInterrupt:
+        pass
+    for process in processes:
+        if process.is_alive():
+            process.kill()
+        process.join()
+
+
+def _worker_main(job: PlayJob, parent: int) -> None:
+    """A worker: stops (recording its episode as interrupted) at SIGINT or SIGTERM, and when
+    the process that started it dies, whatever killed that one."""
+    handler = _InterruptOnce()
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+    _die_with_parent(parent)
+    try:
+        play(job)
+    except KeyboardInterrupt:
+        sys.exit(INTERRUPTED_EXIT)
+
+
+def _die_with_parent(parent: int) -> None:
+    """Ask the kernel for SIGINT when the parent dies (Linux), and watch for it from a thread
+    everywhere: the thread interrupts the worker, and exits it after ORPHAN_GRACE_S."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGINT), 0, 0, 0)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(ORPHAN_GRACE_S)
+    os._exit(INTERRUPTED_EXIT)
 
 
 @dataclass(frozen=True)
@@ -156,27 +363,97 @@ class PlayJob:
     redraw: bool  # progress redrawn in place (only when robots play one after the other)
 
 
+def _json_path(job: PlayJob) -> Path:
+    return job.out / f"{job.scenario.robot}.json"
+
+
 def play(job: PlayJob) -> dict[str, Any]:
-    """Play one episode, write DIR/<robot>.json, and return its record."""
+    """Play one episode, journal it step by step (DIR/<robot>.steps.jsonl), write
+    DIR/<robot>.json atomically, and return its record. Interrupted (KeyboardInterrupt), it
+    still writes the JSON, with status "interrupted" and where, then re-raises."""
     from scenarios.episode import run_episode
 
     robot = job.scenario.robot
     bar = ProgressBar(robot, redraw=job.redraw)
-    result = run_episode(
-        job.scenario,
-        rrd_path=job.out / f"{robot}.rrd" if job.record else None,
-        video_path=job.out / f"{robot}.mp4" if job.video else None,
-        progress=bar,
-    )
-    record = result.to_json()
-    record["files"]["json"] = str(job.out / f"{robot}.json")
-    (job.out / f"{robot}.json").write_text(json.dumps(record, indent=2) + "\n")
-    bar.finish(
-        f"{result.status}: built {result.built_goal or 'no goal'}, "
-        f"{'success' if result.success else 'failure'} "
-        f"({result.sim_seconds:.1f} s simulated, {result.wall_seconds:.1f} s wall)"
-    )
+    journal = JournalObserver(job.out / f"{robot}{JOURNAL_SUFFIX}")
+    with _interrupt_once():
+        try:
+            result = run_episode(
+                job.scenario,
+                rrd_path=job.out / f"{robot}.rrd" if job.record else None,
+                video_path=job.out / f"{robot}.mp4" if job.video else None,
+                progress=bar,
+                extra_observers=[journal],
+            )
+        except KeyboardInterrupt:
+            journal.close()
+            if journal.result is not None:
+                record = _record_of(job, journal.result)
+            else:  # stopped before the loop began (or after it ended): what is known
+                record = _interrupted_record(job)
+            write_json(_json_path(job), record)
+            bar.finish(_outcome_line(record))
+            raise
+        finally:
+            journal.close()
+        record = _record_of(job, result)
+        write_json(_json_path(job), record)
+    bar.finish(_outcome_line(record))
     return record
+
+
+def _record_of(job: PlayJob, result: Any) -> dict[str, Any]:
+    record = result.to_json()
+    robot = job.scenario.robot
+    files = {k: v for k, v in record["files"].items() if Path(v).exists()}
+    files["json"] = str(_json_path(job))
+    files["journal"] = str(job.out / f"{robot}{JOURNAL_SUFFIX}")
+    record["files"] = files
+    return record
+
+
+def _interrupted_record(job: PlayJob, status: str = "interrupted", where: str = "setup",
+                        error_type: str = "KeyboardInterrupt",
+                        message: str = "interrupted before the first turn") -> dict[str, Any]:
+    """The record of an episode that never reached its first turn."""
+    s = job.scenario
+    return {
+        "world": "physical", "scenario": s.name, "goals": list(s.goals),
+        "true_goal": s.true_goal, "prior": s.prior_dict(), "human": s.human, "robot": s.robot,
+        "model": jsonable(s.model()), "steps": [], "final_state": [], "built_goal": None,
+        "success": False, "status": status, "seed": s.seed,
+        "error": {"where": where, "type": error_type, "message": message},
+        "files": {"json": str(_json_path(job))},
+    }  # fmt: skip
+
+
+def _read_record(job: PlayJob) -> dict[str, Any] | None:
+    """A job's JSON as its worker wrote it (None: none written)."""
+    try:
+        return json.loads(_json_path(job).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _missing_record(job: PlayJob) -> dict[str, Any]:
+    """What the parent records for a worker that died without writing its JSON."""
+    record = _interrupted_record(
+        job, status="error", where="worker", error_type="WorkerDied",
+        message="the worker process ended without writing its record (see its output above)",
+    )  # fmt: skip
+    write_json(_json_path(job), record)
+    return record
+
+
+def _outcome_line(record: dict[str, Any]) -> str:
+    """How an episode ended, in one line (never 'built no goal' for one that did not end)."""
+    wall = f"{record.get('sim_seconds', 0.0):.1f} s simulated, "
+    wall += f"{record.get('wall_seconds', 0.0):.1f} s wall"
+    if record["status"] != "ok":
+        error = record.get("error") or {}
+        return f"{record['status']} at {error.get('where', '?')}: {error.get('type', '')} ({wall})"
+    mark = "success" if record["success"] else "failure"
+    return f"ok: built {record['built_goal'] or 'no goal'}, {mark} ({wall})"
 
 
 def _belief_text(belief: dict[str, float] | None) -> str:
