@@ -18,6 +18,7 @@ import dataclasses
 import json
 import math
 import os
+import secrets
 import tempfile
 import time
 from collections.abc import Mapping
@@ -55,7 +56,9 @@ def dumps(value: Any, indent: int | None = 2) -> str:
 def write_text_atomic(path: Path, text: str) -> None:
     """Replace `path` with `text` atomically: temp file in the same folder, fsync, rename."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    # os.open with 0o666, not mkstemp (0o600): the file gets the umask's usual permissions.
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(text)

@@ -405,7 +405,10 @@ def play(job: PlayJob) -> dict[str, Any]:
 def _record_of(job: PlayJob, result: Any) -> dict[str, Any]:
     record = result.to_json()
     robot = job.scenario.robot
-    files = {k: v for k, v in record["files"].items() if Path(v).exists()}
+    asked = {"rrd": job.record and job.out / f"{robot}.rrd",
+             "video": job.video and job.out / f"{robot}.mp4"}
+    # An interrupted episode's result never reached run_episode's own file list.
+    files = {k: str(v) for k, v in asked.items() if v and Path(v).exists()}
     files["json"] = str(_json_path(job))
     files["journal"] = str(job.out / f"{robot}{JOURNAL_SUFFIX}")
     record["files"] = files
