@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ppbr.policies import HUMANS, ROBOTS
-from scenarios.commands.parsing import shown
+from scenarios.commands.parsing import MAX_FINITE_BETA, shown
 from scenarios.records import MODEL_KEYS
 from sim.layout import WORKSPACE
 
@@ -477,6 +477,11 @@ def _beta(value: Any, source: str, key: str) -> float:
     beta = _number(value, source, key)
     if beta < 0:
         raise ScenarioError(f"{source}: field {key!r}: must be in [0, inf], got {beta}")
+    if MAX_FINITE_BETA < beta < math.inf:
+        raise ScenarioError(
+            f"{source}: field {key!r}: must be at most {MAX_FINITE_BETA:g} or inf (beyond it "
+            f"a finite β is the rational limit in double precision), got {beta}"
+        )
     return beta
 
 

@@ -9,6 +9,10 @@ ECHO_LIMIT = 100
 """Characters of a bad value echoed in an error message; longer input is cut."""
 MESSAGE_LIMIT = 400
 """Characters of a whole error line; a library's message that quotes a long value is cut."""
+MAX_FINITE_BETA = 1e15
+"""The largest finite β accepted: beyond it β is the rational limit in double precision
+(exp(-β·gap) underflows for every value gap above the 1e-9 tie tolerance), so say inf; near
+1e308, β·Q overflows."""
 _LONG_QUOTE = re.compile(r"'((?:[^'\\\n]|\\.){" + str(ECHO_LIMIT) + r",})'")
 
 
@@ -26,7 +30,8 @@ def clip(message: str) -> str:
     """An error message as one line: quoted values longer than ECHO_LIMIT cut, newlines
     folded, the whole cut to MESSAGE_LIMIT."""
     text = _LONG_QUOTE.sub(lambda m: m.group(0)[: ECHO_LIMIT - 4] + "...'", message)
-    text = " ".join(text.split())
+    words = [w if len(w) <= ECHO_LIMIT else w[: ECHO_LIMIT - 3] + "..." for w in text.split()]
+    text = " ".join(words)
     return text if len(text) <= MESSAGE_LIMIT else text[: MESSAGE_LIMIT - 3] + "..."
 
 
@@ -38,6 +43,11 @@ def parse_beta(text: str, flag: str) -> float:
         raise CliError(f"{flag} must be a number >= 0 or 'inf', got {shown(text)}") from None
     if math.isnan(value) or value < 0:
         raise CliError(f"{flag} must be a number >= 0 or 'inf', got {shown(text)}")
+    if MAX_FINITE_BETA < value < math.inf:
+        raise CliError(
+            f"{flag} must be at most {MAX_FINITE_BETA:g} or 'inf' (beyond it a finite β is the "
+            f"rational limit in double precision), got {shown(text)}"
+        )
     return value
 
 
