@@ -11,6 +11,9 @@ from typing import NoReturn
 
 from scenarios.commands.parsing import CliError, clip
 
+PHYSICS_COMMANDS: frozenset[str] = frozenset({"run", "place"})
+"""Commands whose numpy warnings stay warnings (see `main`)."""
+
 # Order is the order shown in --help.
 COMMAND_MODULES: tuple[str, ...] = (
     "run",
@@ -63,8 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; bad input is one line on stderr and exit 2, before any work starts.
 
     Floating-point trouble that numpy would only warn about (overflow, invalid, division by
-    zero) is an error inside a command: a warning on stderr beside a result, or NaN in a JSON,
-    would be worse than a clear failure.
+    zero) is an error inside the game commands: a warning on stderr beside a result, or NaN in
+    a JSON, would be worse than a clear failure (exit 1, one line). The physics commands keep
+    numpy's warnings: there an episode's own status records what went wrong.
     """
     parser = build_parser()
     try:
@@ -74,8 +78,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
+            if args.command not in PHYSICS_COMMANDS:
+                warnings.simplefilter("error", RuntimeWarning)
             return int(args.func(args) or 0)
+    except RuntimeWarning as exc:  # not the user's input: a bug, said in one line
+        print(f"ppbr-sim {args.command}: error: numerical failure ({clip(str(exc))}); this is "
+              "a bug: please report it with the command line", file=sys.stderr)
+        return 1
     except CliError as exc:
         print(f"ppbr-sim {args.command}: error: {clip(str(exc))}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import random
+import signal
 import sys
 import tempfile
 import time
@@ -33,6 +34,14 @@ LONG = "x" * 5000
 LINE_LIMIT = 600
 """The longest error line a case accepts: prefix, field, choices and a cut echo."""
 MODEL_KEYS = ("beta_h", "beta_r", "convention", "gamma")
+CASE_TIMEOUT_S = 20.0
+"""Seconds a case may take: bad input is refused in milliseconds, so a case still running
+after this has started real work (physics, figures) on input it should have refused."""
+
+
+class CaseTimeout(BaseException):
+    """Raised by the alarm in a case that runs too long (a BaseException, so that no
+    `except Exception` in the code under test can swallow it)."""
 
 BASE: dict[str, Any] = {
     "name": "fuzz",
@@ -345,7 +354,11 @@ def _listing(folder: Path) -> dict[str, bytes | None]:
     return found
 
 
-def run_case(case: Case, workspace: Path) -> str | None:
+def _alarm(signum: int, frame: Any) -> None:
+    raise CaseTimeout
+
+
+def run_case(case: Case, workspace: Path, timeout_s: float = CASE_TIMEOUT_S) -> str | None:
     """Run one case in-process with `workspace` as the working folder; None if it behaved."""
     from scenarios.cli import main
 
@@ -366,7 +379,15 @@ def run_case(case: Case, workspace: Path) -> str | None:
         with (contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr),
               warnings.catch_warnings()):
             warnings.simplefilter("error")
-            code = main(argv)
+            previous = signal.signal(signal.SIGALRM, _alarm)
+            signal.setitimer(signal.ITIMER_REAL, timeout_s)
+            try:
+                code = main(argv)
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, previous)
+    except CaseTimeout:
+        return f"{where}: still working after {timeout_s:g} s: it started work on bad input"
     except SystemExit as exc:  # argparse's --help and friends only
         return f"{where}: SystemExit({exc.code})"
     except BaseException as exc:  # a traceback for the user
@@ -399,7 +420,9 @@ def _short(text: object, limit: int = 160) -> str:
     return quoted if len(quoted) <= limit else quoted[: limit - 3] + "..."
 
 
-def fuzz(n: int, seed: int = 0, workspace: Path | None = None) -> Tally:
+def fuzz(
+    n: int, seed: int = 0, workspace: Path | None = None, timeout_s: float = CASE_TIMEOUT_S
+) -> Tally:
     """Run n cases (in a scratch working folder, so a default out/ would show) and count."""
     tally = Tally()
     with tempfile.TemporaryDirectory() as scratch:
@@ -410,7 +433,7 @@ def fuzz(n: int, seed: int = 0, workspace: Path | None = None) -> Tally:
             for case in cases(n, seed):
                 tally.cases += 1
                 tally.by_kind[case.kind] = tally.by_kind.get(case.kind, 0) + 1
-                problem = run_case(case, space)
+                problem = run_case(case, space, timeout_s)
                 if problem is not None:
                     tally.failures.append(problem)
         finally:
@@ -422,13 +445,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m scenarios.fuzz", description=__doc__)
     parser.add_argument("--cases", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--case-timeout", type=float, default=CASE_TIMEOUT_S,
+                        help=f"seconds a case may run (default {CASE_TIMEOUT_S:g})")
     args = parser.parse_args(argv)
     began = time.perf_counter()
-    tally = fuzz(args.cases, args.seed)
+    tally = fuzz(args.cases, args.seed, timeout_s=args.case_timeout)
     wall = time.perf_counter() - began
     print(f"{tally.cases} cases in {wall:.1f} s (seed {args.seed}): "
           + ", ".join(f"{k} {v}" for k, v in sorted(tally.by_kind.items())))
-    print(f"failures: {len(tally.failures)}")
+    print(f"failures: {len(tally.failures)} of {tally.cases}; by command: " + ", ".join(
+        f"{k} {sum(f.startswith(k + ' ') for f in tally.failures)}"
+        for k in sorted(tally.by_kind)))
     for failure in tally.failures[:40]:
         print(f"  {failure}")
     return 1 if tally.failures else 0

@@ -165,7 +165,9 @@ def _run(args: argparse.Namespace) -> int:
                 _play_in_workers(jobs, workers)
         except KeyboardInterrupt:
             results = [r for r in map(_read_record, jobs) if r is not None]
-            if results:
+            if args.json:
+                print(dumps({"scenario": name, "runs": results}))
+            elif results:
                 print(side_by_side(name, results))
             unplayed = [j.scenario.robot for j in jobs if not _json_path(j).exists()]
             if unplayed:
