@@ -22,6 +22,9 @@ from scenarios.journal import read_journal
 ROOT = Path(__file__).resolve().parents[1]
 STARTED_TIMEOUT_S = 60.0
 """Seconds for a run's workers to load MuJoCo and journal their first step (2 busy cores)."""
+INTERRUPT_LIMIT_S = 8.0
+"""Seconds from SIGINT to the run's exit: well inside run.STOP_GRACE_S (10 s), so each worker
+stopped by itself (and wrote its record) rather than being killed."""
 GONE_TIMEOUT_S = 20.0
 """Seconds after the signal by which no process of the run may be left (stop grace 10 s)."""
 
@@ -82,10 +85,13 @@ def _check_json(path: Path) -> dict | None:
 def test_sigint_stops_both_workers_and_records_interrupted(tmp_path: Path) -> None:
     process = _start(tmp_path, "--no-record")
     _wait_for_steps(tmp_path, ("ioc", "ppbr"), process)
+    sent = time.monotonic()
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=GONE_TIMEOUT_S)
+    took = time.monotonic() - sent
     _wait_gone(process.pid)
     assert process.returncode == 130, err.decode()
+    assert took < INTERRUPT_LIMIT_S, f"the interrupt took {took:.1f} s"
     statuses = {}
     for robot in ("ioc", "ppbr"):
         record = _check_json(tmp_path / f"{robot}.json")
@@ -101,6 +107,7 @@ def test_sigint_stops_both_workers_and_records_interrupted(tmp_path: Path) -> No
     assert set(statuses.values()) == {"interrupted"}, statuses
     assert "interrupted at step" in out.decode()  # the printed table says so
     assert "Traceback" not in err.decode()
+    assert "built no goal" not in err.decode() and "interrupted at step" in err.decode()
 
 
 @pytest.mark.slow
