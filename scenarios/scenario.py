@@ -165,11 +165,9 @@ class Scenario:
             changes["true_goal"] = true_goal
         if prior is not None:
             changes["prior"] = _first_goal_prior(prior, self.prior, self.source)
-        changed = replace(self, **changes)
-        library_goals = all(_library_goal_size(g) is not None for g in self.goals)
-        if changes.keys() & {"robot", "human", "true_goal"} and library_goals:
-            check_players(changed, robots=(changed.robot,) if robot is not None else None)
-        return changed
+        # Not re-checked against the options here (a caller may replace them next): runners
+        # call `check_players` on the scenario they will play.
+        return replace(self, **changes)
 
 
 def _inset(bounds: tuple[float, float], margin: float = 0.03) -> tuple[float, float]:

@@ -183,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _validated(args: argparse.Namespace) -> tuple[list[PlayJob], Path, int, str]:
     """Every argument and the whole scenario checked, before anything is written or run."""
-    from scenarios.scenario import ScenarioError, load
+    from scenarios.scenario import ScenarioError, check_players, load
 
     check_seed(args.seed, "--seed")
     check_count(args.workers, "--workers", 1)
@@ -192,6 +192,8 @@ def _validated(args: argparse.Namespace) -> tuple[list[PlayJob], Path, int, str]
         base = base.with_overrides(prior=args.prior, seed=args.seed)
         robots = _robots(args, base.run_robots())
         scenarios = [base.with_overrides(robot=robot) for robot in robots]
+        for scenario in scenarios:  # a --robot the file's own check did not cover
+            check_players(scenario, robots=(scenario.robot,))
     except ScenarioError as exc:
         raise CliError(str(exc)) from exc
     out = args.out if args.out is not None else Path("out") / base.name
