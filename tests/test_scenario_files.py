@@ -172,3 +172,69 @@ def test_shipped_scenarios_do_what_their_comments_say(name: str, built: dict[str
         )
         assert [st.action for st in result.steps][:3] == ["place", "up", "side"]
         assert result.built_goal == goal, robot
+
+
+# ------------------------------------------------------------------ issue 9: checked at load
+
+
+def _library(**changes: Any) -> scenario.Scenario:
+    raw = {k: v for k, v in (_valid() | changes).items() if v is not None}
+    return scenario.from_dict(raw, source="x.toml")
+
+
+@pytest.mark.parametrize("name", ["/abs/path", "../../x", "a/b", "x\0y", "..", ".h", "a" * 65,
+                                  "sp ace", "a\\b"])
+def test_name_is_a_plain_name(name: str) -> None:
+    with pytest.raises(ScenarioError, match="field 'name'"):
+        _library(name=name)
+
+
+@pytest.mark.parametrize("name", ["corrigibility", "four-goals", "run_2", "v1.2", "A"])
+def test_plain_names_pass(name: str) -> None:
+    assert _library(name=name).name == name
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"human": "scripted"}, "human_options.script"),
+        ({"human_options": {"epsilon": 0.1}}, "human_options.epsilon"),
+        ({"human": "noisy", "human_options": {"epsilon": True}}, "human_options.epsilon"),
+        ({"human": "scripted", "human_options": {"script": "side"}}, "human_options.script"),
+        ({"human": "scripted", "human_options": {"script": ["place", "fly"]}},
+         "human_options.script"),
+        *[({"human_options": {k: 1.0}}, f"human_options.{k}") for k in
+          ("beta_h", "beta_r", "convention", "gamma")],
+        *[({"robot_options": {k: 1.0}}, f"robot_options.{k}") for k in
+          ("beta_h", "beta_r", "convention", "gamma")],
+        ({"robot_options": {"prefer": ["upp"]}}, "robot_options.prefer"),
+        ({"robot_options": {"prefer": [1]}}, "robot_options.prefer"),
+        ({"robot_options": {"abstain_off_model": 1}}, "robot_options.abstain_off_model"),
+        ({"robot_options": {"true_goal": "T"}}, "robot_options.true_goal"),
+        ({"robot": "oracle", "robot_options": {"true_goal": "Q"}}, "robot_options"),
+        ({"beta_h": 1e300}, "beta_h"),
+    ],
+)
+def test_options_are_checked_at_load(changes: dict[str, Any], field: str) -> None:
+    with pytest.raises(ScenarioError, match=f"field '{field}"):
+        _library(**changes)
+
+
+def test_known_labels_and_scripts_pass() -> None:
+    s = _library(human="scripted", human_options={"script": ["place", "side"]},
+                 robot_options={"prefer": ["up", "side@inline"]})
+    assert s.human_options["script"] == ["place", "side"]
+    assert {"place", "up", "side", "side@inline", "up@end-z2"} <= scenario.action_labels(4)
+
+
+def test_file_errors_name_the_file(tmp_path: Path) -> None:
+    (tmp_path / "dir.toml").mkdir()
+    with pytest.raises(ScenarioError, match="is a folder"):
+        scenario.load(str(tmp_path / "dir.toml"))
+    (tmp_path / "latin.toml").write_bytes('name = "caf\xe9"\n'.encode("latin-1"))
+    with pytest.raises(ScenarioError, match="latin.toml: not UTF-8 text"):
+        scenario.load(str(tmp_path / "latin.toml"))
+    with pytest.raises(ScenarioError, match="does not exist"):
+        scenario.load(str(tmp_path / "none.toml"))
+    with pytest.raises(ScenarioError, match="NUL"):
+        scenario.load("a\0b")
