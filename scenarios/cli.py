@@ -9,7 +9,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
-from scenarios.commands.parsing import CliError, clip
+from scenarios.commands.parsing import CliError, check_seed, clip
 
 PHYSICS_COMMANDS: frozenset[str] = frozenset({"run", "place"})
 """Commands whose numpy warnings stay warnings (see `main`)."""
@@ -77,6 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{exc.prog}: error: {exc}", file=sys.stderr)
         return 2
     try:
+        check_seed(getattr(args, "seed", None))  # every command's --seed (run, place, sweep)
         with warnings.catch_warnings():
             if args.command not in PHYSICS_COMMANDS:
                 warnings.simplefilter("error", RuntimeWarning)

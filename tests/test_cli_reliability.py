@@ -150,6 +150,7 @@ def test_run_robot_list_names_a_robot(
     [
         ["place", "--seed", "-1"],
         ["place", "--trials", "1", "--seed", "-7"],
+        ["sweep", "--symbolic", "--seed", "-1"],
         ["run", "corrigibility", "--seed", "-1"],
         ["run", "corrigibility", "--seed", "abc"],
         ["run", "corrigibility", "--workers", "many"],

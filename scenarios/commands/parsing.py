@@ -88,5 +88,5 @@ def check_count(value: int | None, flag: str, least: int) -> None:
 
 def check_seed(value: int | None, flag: str = "--seed") -> None:
     """A seed: an integer >= 0 (None: not given); numpy refuses negative seeds."""
-    if value is not None and value < 0:
+    if isinstance(value, int) and value < 0:
         raise CliError(f"{flag} must be an integer >= 0, got {value}")
