@@ -17,9 +17,7 @@ from typing import Any
 import pytest
 
 from scenarios.cli import main
-from scenarios.commands.run import RESULT_SUFFIXES, _prepare_out
 from scenarios.fuzz import BASE, toml_text
-from scenarios.journal import JournalObserver, read_journal, write_json
 
 UNWRITABLE = Path("/sys")
 """A folder no process may create files in, root included (sysfs), on Linux."""
@@ -228,6 +226,8 @@ def test_earlier_results_are_not_mixed_without_force(
 
 
 def test_force_removes_every_earlier_result_first(tmp_path: Path) -> None:
+    from scenarios.commands.run import RESULT_SUFFIXES, _prepare_out
+
     old = [tmp_path / f"{r}{s}" for r in ("ppbr", "ioc", "oracle") for s in RESULT_SUFFIXES]
     for path in old:
         path.write_text("old")
@@ -251,6 +251,8 @@ def test_run_help_says_what_happens_to_earlier_results(
 
 
 def test_write_json_is_strict_and_leaves_no_temporary(tmp_path: Path) -> None:
+    from scenarios.journal import write_json
+
     path = tmp_path / "r.json"
     write_json(path, {"a": math.nan, "b": [math.inf, -math.inf], "c": (1, 2)})
     assert json.loads(path.read_text()) == {"a": "nan", "b": ["inf", "-inf"], "c": [1, 2]}
@@ -258,6 +260,8 @@ def test_write_json_is_strict_and_leaves_no_temporary(tmp_path: Path) -> None:
 
 
 def test_write_json_failure_keeps_the_old_file(tmp_path: Path) -> None:
+    from scenarios.journal import write_json
+
     path = tmp_path / "r.json"
     write_json(path, {"old": True})
     with pytest.raises(TypeError):
@@ -268,6 +272,7 @@ def test_write_json_failure_keeps_the_old_file(tmp_path: Path) -> None:
 
 def test_journal_keeps_lines_and_skips_a_torn_tail(tmp_path: Path) -> None:
     from scenarios.events import FaultRaised
+    from scenarios.journal import JournalObserver, read_journal
 
     path = tmp_path / "j.steps.jsonl"
     journal = JournalObserver(path)
