@@ -59,20 +59,19 @@ def _keep_cwd() -> Any:
 # ------------------------------------------------------------------ a name is a name
 
 
-@pytest.mark.parametrize("name", ["/tmp/ppbr-issue9-abs", "../../escape", "a/b", "x\0y", "..",
+@pytest.mark.parametrize("name", ["{tmp}/abs-target", "../../escape", "a/b", "x\0y", "..",
                                   ".hidden", "x" * 5000])
 def test_scenario_name_is_a_plain_name(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str
 ) -> None:
-    os.chdir(tmp_path)
-    scenario = _scenario(tmp_path, name=name)
-    before = sorted(p.name for p in tmp_path.iterdir())
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    os.chdir(work)
+    scenario = _scenario(work, name=name.replace("{tmp}", str(tmp_path)))
     assert main(["run", scenario, "--no-record"]) == 2
     line = _error_line(capsys)
     assert "field 'name'" in line and len(line) < 400
-    assert sorted(p.name for p in tmp_path.iterdir()) == before
-    assert not (tmp_path / "out").exists() and not Path("/tmp/ppbr-issue9-abs").exists()
-    assert not (tmp_path.parent.parent / "escape").exists()
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["a", "b", "s.toml"]  # nothing else
 
 
 # ------------------------------------------------------------------ options before physics
