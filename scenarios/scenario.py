@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ppbr.policies import HUMANS, ROBOTS
-from scenarios.commands.parsing import MAX_FINITE_BETA, shown
+from scenarios.commands.parsing import MAX_FINITE_BETA, cut, shown
 from scenarios.records import MODEL_KEYS
 from sim.layout import WORKSPACE
 
@@ -227,7 +227,7 @@ def load(name_or_path: str, known_goals: Collection[str] | None = None) -> Scena
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {shown(str(exc))[1:-1]}") from None
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
     return from_dict(raw, source=source, known_goals=known_goals)
 
 
@@ -282,7 +282,7 @@ def from_dict(
         try:
             goal_set(goals)
         except BlocksError as exc:  # e.g. L and J: one shape up to the symmetry group
-            raise ScenarioError(f"{source}: field 'goals': {shown(str(exc))[1:-1]}") from None
+            raise ScenarioError(f"{source}: field 'goals': {exc}") from None
     true_goal = _string(_required(raw, "true_goal", source), source, "true_goal")
     if true_goal not in goals:
         raise ScenarioError(
@@ -380,7 +380,7 @@ def check_players(scenario: Scenario, robots: tuple[str, ...] | None = None) -> 
         if key not in allowed:
             takes = ", ".join(allowed) or "no options"
             raise ScenarioError(
-                f"{source}: field 'human_options.{shown(key)[1:-1]}': human "
+                f"{source}: field 'human_options.{cut(str(key))}': human "
                 f"{scenario.human!r} takes {takes}"
             )
     if scenario.human == "noisy" and "epsilon" in human_opts:
@@ -409,14 +409,14 @@ def check_players(scenario: Scenario, robots: tuple[str, ...] | None = None) -> 
         if key not in ROBOT_OPTIONS:
             takes = ", ".join(ROBOT_OPTIONS) + (" (the oracle also true_goal)")
             raise ScenarioError(
-                f"{source}: field 'robot_options.{shown(key)[1:-1]}': the robots take {takes}"
+                f"{source}: field 'robot_options.{cut(str(key))}': the robots take {takes}"
             )
     model = scenario.model()
     try:
         make_human(scenario.human, scenario.goals, scenario.true_goal,
                    **{**model, **human_opts})
     except (ValueError, TypeError) as exc:
-        raise ScenarioError(f"{source}: field 'human_options': {shown(str(exc))[1:-1]}") from None
+        raise ScenarioError(f"{source}: field 'human_options': {exc}") from None
     for robot in players:
         options = {**model, **robot_opts}
         if robot == "oracle":
@@ -425,7 +425,7 @@ def check_players(scenario: Scenario, robots: tuple[str, ...] | None = None) -> 
             make_robot(robot, scenario.goals, scenario.prior_dict(), **options)
         except (ValueError, TypeError) as exc:
             raise ScenarioError(
-                f"{source}: field 'robot_options' (robot {robot!r}): {shown(str(exc))[1:-1]}"
+                f"{source}: field 'robot_options' (robot {robot!r}): {exc}"
             ) from None
 
 

@@ -26,6 +26,11 @@ def shown(text: object) -> str:
     return quoted if len(quoted) <= ECHO_LIMIT else quoted[: ECHO_LIMIT - 3] + "..."
 
 
+def cut(text: str, limit: int = ECHO_LIMIT) -> str:
+    """Plain text (a key, a path) cut to `limit` characters, for messages that name it."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def clip(message: str) -> str:
     """An error message as one line: quoted values longer than ECHO_LIMIT cut, newlines
     folded, the whole cut to MESSAGE_LIMIT."""
