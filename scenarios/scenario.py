@@ -281,7 +281,7 @@ def from_dict(
 
         try:
             goal_set(goals)
-        except BlocksError as exc:  # e.g. L and J: one shape up to the symmetry group
+        except BlocksError as exc:  # whatever else the goal library refuses in a set
             raise ScenarioError(f"{source}: field 'goals': {exc}") from None
     true_goal = _string(_required(raw, "true_goal", source), source, "true_goal")
     if true_goal not in goals:
@@ -361,7 +361,7 @@ def _model_keys_refused(options: Mapping[str, Any], source: str, key: str) -> No
     if repeated:
         raise ScenarioError(
             f"{source}: field '{key}.{repeated[0]}': set {', '.join(MODEL_KEYS)} at the top "
-            "level of the file (both players share them), not in {key}"
+            f"level of the file (both players share them), not in {key}"
         )
 
 
