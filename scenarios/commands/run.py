@@ -401,7 +401,11 @@ def play(job: PlayJob) -> dict[str, Any]:
         finally:
             journal.close()
         record = _record_of(job, result)
-        write_json(_json_path(job), record)
+        try:
+            write_json(_json_path(job), record)
+        except KeyboardInterrupt:  # the episode is over: its whole record, then stop
+            write_json(_json_path(job), record)
+            raise
     bar.finish(_outcome_line(record))
     return record
 
