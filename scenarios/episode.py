@@ -8,6 +8,7 @@ runner's do, so the two worlds can be compared step by step.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 from scenarios.events import Observer
@@ -62,10 +63,12 @@ def run_episode(
     progress: ProgressFn | None = None,
     policy_seed: int | tuple[int, ...] | None = None,
     record_hz: float = DEFAULT_RECORD_HZ,
+    extra_observers: Sequence[Observer] = (),
 ) -> EpisodeResult:
     """Play one scenario in physics, with the outputs asked for (never raises for faults).
 
-    `record_hz`: body poses per simulated second in the recording.
+    `record_hz`: body poses per simulated second in the recording; `extra_observers` (e.g. the
+    run's step journal) see the episode after the built-in ones.
     """
     observers: list[Observer] = []
     video = VideoObserver(video_path) if video_path is not None else None
@@ -76,6 +79,7 @@ def run_episode(
                                            tick_hz=record_hz))
     if progress is not None:
         observers.append(ProgressObserver(progress))
+    observers.extend(extra_observers)
     seed = scenario.seed if policy_seed is None else policy_seed
     result = play(setup_of(scenario), physical_world(scenario), seed=seed, observers=observers)
     files = {k: str(v) for k, v in (("rrd", rrd_path), ("video", video_path)) if v is not None}
