@@ -39,10 +39,9 @@ def test_place_rejects_bad_counts(
 
 
 def test_place_rejects_a_count_that_is_not_an_integer(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as exit_info:
-        main(["place", "--trials", "many"])
-    assert exit_info.value.code == 2
-    assert "'many'" in capsys.readouterr().err
+    assert main(["place", "--trials", "many"]) == 2
+    err = capsys.readouterr().err
+    assert "'many'" in err and len(err.strip().splitlines()) == 1
 
 
 def test_place_one_trial_json(capsys: pytest.CaptureFixture[str]) -> None:
