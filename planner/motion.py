@@ -10,12 +10,17 @@ from planner.arm import ArmIndex
 from planner.trajectory import JointPath
 from sim.world import World
 
-CONTROL_STEPS: int = 5  # physics steps per servo update: 100 Hz at the scene's 2 ms
-# The vacuum cup's servo targets change every physics step (500 Hz): at 100 Hz each target
-# step jolts the tool (kp times the step), and the jolts shook a held cube off the cup's
-# contact layer (measured on a 10 cm lift at 0.1 m/s: at 100 Hz the cube chattered in and out
-# of contact by up to 1.3 mm, slid 13 mm and was lost; at 500 Hz it stayed within 0.12 mm).
-SUCTION_CONTROL_STEPS: int = 1
+# Physics steps per servo-target update along a path: every step (500 Hz at the scene's 2 ms).
+# At 100 Hz (5 steps) each target step jolts the tool (kp times the step):
+# - the jaws' fingers rattled in their difference mode (held only by the soft finger
+#   coupling) by up to 10.6 mm during the set-down, and the cube was left 5.8 mm off its
+#   target (place trial 676, seed 777, before) or turned 1.5 deg (trial 593); on trials 207,
+#   322 and 593 the finger difference fell from 2.0 mm median (10.5 max) to 0.01 mm (3.9 max)
+#   at 500 Hz, the worst error from 1.27 mm / 1.54 deg to 0.61 mm / 0.17 deg;
+# - a cube on the vacuum cup chattered in and out of contact by up to 1.3 mm on a 10 cm lift
+#   at 0.1 m/s, slid 13 mm and was lost; at 500 Hz it stayed within 0.12 mm.
+CONTROL_STEPS: int = 1
+WAIT_STEPS: int = 5  # physics steps per check while holding still or ramping the gripper
 
 
 class Mover:
@@ -24,7 +29,7 @@ class Mover:
     def __init__(self, world: World) -> None:
         self.world = world
         self.index = ArmIndex.of(world.model)
-        self.control_steps = SUCTION_CONTROL_STEPS if self.index.suction else CONTROL_STEPS
+        self.control_steps = CONTROL_STEPS
         model = world.model
         # A position servo with damping kv (plus the joint's own damping) settles to a lag of
         # (kv + damping) / kp times the joint speed; leading the target by that much removes
@@ -72,8 +77,8 @@ class Mover:
         elapsed = 0.0
         gap = float(np.max(np.abs(self.q - self.q_target)))
         while gap > tolerance and elapsed < max_time:
-            self._step(CONTROL_STEPS)
-            elapsed += CONTROL_STEPS * self.world.timestep
+            self._step(WAIT_STEPS)
+            elapsed += WAIT_STEPS * self.world.timestep
             gap = float(np.max(np.abs(data.qpos[self.index.qpos] - self.q_target)))
         return gap
 
@@ -82,7 +87,7 @@ class Mover:
         over `duration` seconds."""
         ctrl = self.world.data.ctrl
         start = float(ctrl[self.index.gripper])
-        steps = max(1, round(duration / (CONTROL_STEPS * self.world.timestep)))
+        steps = max(1, round(duration / (WAIT_STEPS * self.world.timestep)))
         for k in range(1, steps + 1):
             ctrl[self.index.gripper] = start + (target - start) * k / steps
-            self._step(CONTROL_STEPS)
+            self._step(WAIT_STEPS)
