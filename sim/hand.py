@@ -68,7 +68,8 @@ class Placement:
     """Yaw difference modulo 90° (degrees, absolute)."""
     settled: bool
     aimed_pos: np.ndarray | None = None
-    """Where the hand's motor noise sent the release (the target itself without noise)."""
+    """Where the hand's motor noise sent the release, moved clear of intruding neighbours
+    (without noise: the target, so moved)."""
     aimed_yaw: float | None = None
     sloppy: bool = False
     """Whether the release was a sloppy drop (see `MotorNoise`)."""
@@ -146,7 +147,10 @@ class Hand:
         target_pos = np.asarray(target_pos, dtype=float)
         miss = self._draw()
         aimed, aimed_yaw = target_pos + miss.offset, target_yaw + miss.yaw
-        release = self._clear_of_neighbours(block_id, aimed, aimed_yaw)
+        # Aimed into a neighbour, the hand sets the cube down beside it instead (it does not
+        # shove blocks): that cleared point is where the placement is judged.
+        aimed = self._clear_of_neighbours(block_id, aimed, aimed_yaw)
+        release = aimed.copy()
         release[2] += self.config.release_gap + miss.drop
         self.carry(block_id, release, aimed_yaw)
         settled = self.release().settled
