@@ -45,7 +45,7 @@ def sample(world: World, planner: PickPlace, hand: Hand, rng: np.random.Generato
     seen = perceive(world, near=np.asarray(frame.origin))
     if seen.faults:
         return {"skipped": f"human placement faults: {sorted(set(seen.faults.values()))}"}
-    moved, lattice_errors = [], []
+    moved, lattice_errors, clamped = [], [], []
     for cell in ROBOT_CELLS:
         seen = perceive(world, near=np.asarray(frame.origin))
         assert seen.frame is not None
@@ -54,18 +54,22 @@ def sample(world: World, planner: PickPlace, hand: Hand, rng: np.random.Generato
         if corrected:
             target = robot_target(seen, cell)
             pos, yaw = target.pos, target.yaw
+            clamped.append(target.clamped)
         else:
             pos, yaw = seen.frame.cell_to_world(cell)
         block = world.next_block("robot")
         try:
             result = planner.place_block(world, block, pos, yaw)
         except PlannerError as exc:
-            return {"failed": f"{type(exc).__name__}: {exc}", "moved_mm": moved}
+            return {"failed": f"{type(exc).__name__}: {exc}", "moved_mm": moved,
+                    "clamped": clamped[:len(moved)]}
         moved.append(result.others_moved * 1e3)
+        if not corrected:
+            clamped.append(False)
         lattice, _ = seen.frame.cell_to_world(cell)
         lattice_errors.append(float(np.linalg.norm(world.block_pose(block)[0] - lattice)) * 1e3)
     after = perceive(world, near=np.asarray(frame.origin))
-    return {"moved_mm": moved, "lattice_error_mm": lattice_errors,
+    return {"moved_mm": moved, "lattice_error_mm": lattice_errors, "clamped": clamped,
             "faults": sorted(set(after.faults.values()))}
 
 
@@ -83,6 +87,9 @@ def study(sigmas: list[float], samples: int, seed: int) -> list[dict[str, Any]]:
                 results.append(sample(world, planner, hand, np.random.default_rng([seed, k]),
                                       corrected))
             moved = [m for r in results if "moved_mm" in r for m in r["moved_mm"]]
+            flags = [c for r in results if "moved_mm" in r
+                     for c in r["clamped"][: len(r["moved_mm"])]]
+            unclamped = [m for m, c in zip(moved, flags, strict=True) if not c]
             lattice = [e for r in results for e in r.get("lattice_error_mm", [])]
             rows.append({
                 "sigma_mm": sigma,
@@ -93,6 +100,9 @@ def study(sigmas: list[float], samples: int, seed: int) -> list[dict[str, Any]]:
                              "p90": float(np.percentile(moved, 90)) if moved else math.nan,
                              "max": float(np.max(moved)) if moved else math.nan,
                              "over_1mm": int(np.sum(np.asarray(moved) > 1.0))},
+                "clamped_targets": int(sum(flags)),
+                "moved_mm_unclamped_max": float(np.max(unclamped)) if unclamped else math.nan,
+                "per_placement_moved_mm": [round(m, 3) for m in moved],
                 "robot_from_lattice_mm": {"median": float(np.median(lattice)) if lattice
                                           else math.nan,
                                           "max": float(np.max(lattice)) if lattice else math.nan},

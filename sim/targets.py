@@ -23,9 +23,10 @@ CUBE_EDGE: float = 0.0498  # the scene's cube boxes (assets/scene.xml: 0.2 mm un
 # Gap kept to each touching neighbour: the robot's placements land within 0.3 mm (median)
 # of their targets, so 0.5 mm keeps a typical placement off a neighbour it is set beside.
 CLEARANCE: float = 5e-4
-# The most a target moves off its lattice point: half the lattice tolerance, so that the
-# placed cube stays well inside its cell for perception (SPEC §3: 0.2 edge = 10 mm).
-MAX_SHIFT_FRACTION: float = 0.5 * POSITION_TOL
+# The most a target moves off its lattice point (in the table plane, in edges): 8 mm, so that
+# the placed cube stays inside its cell for perception (SPEC §3: 0.2 edge = 10 mm) with 2 mm
+# left for the placement's own error.
+MAX_SHIFT_FRACTION: float = POSITION_TOL - 0.04
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,8 @@ class RobotTarget:
     lattice_pos: np.ndarray  # the cell's lattice point (m)
     shift: np.ndarray  # pos - lattice_pos (m)
     squeezed: bool  # the neighbours leave less than the cube plus clearances: centred
-    clamped: bool  # the correction hit the MAX_SHIFT_FRACTION bound
+    clamped: bool  # the correction hit the MAX_SHIFT_FRACTION bound: the cube will touch a
+    # neighbour (the caller may rather abstain)
 
 
 def robot_target(
@@ -78,8 +80,10 @@ def robot_target(
         else:
             local[axis] = float(np.clip(0.0, lo, hi))
     limit = MAX_SHIFT_FRACTION * frame.edge
-    clamped = bool(np.any(np.abs(local) > limit))
-    local = np.clip(local, -limit, limit)
+    norm = float(np.linalg.norm(local))
+    clamped = norm > limit
+    if clamped:
+        local *= limit / norm
     pos = lattice_pos + local @ axes
     below = by_cell.get((cell[0], cell[1], cell[2] - 1))
     if below is not None:

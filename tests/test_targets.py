@@ -74,7 +74,7 @@ def test_squeezed_between_neighbours_centres_the_cube() -> None:
 
 
 def test_the_correction_is_bounded() -> None:
-    seen = _perception(_reading("b", (2, 0, 0), (-9.5, 0, 0)))
+    seen = _perception(_reading("b", (2, 0, 0), (-9.8, 0, 0)))
     target = robot_target(seen, (1, 0, 0))
     assert target.clamped
     assert abs(_local(target.shift)[0]) == pytest.approx(MAX_SHIFT_FRACTION * FRAME.edge)
