@@ -92,11 +92,13 @@ def test_cell_between_perpendicular_neighbours_is_unreachable(
 
 
 def test_toppled_block_is_reported(world: World, planner: PickPlace) -> None:
+    # Tilted 45 deg onto an edge (a quarter turn, as this test had it, rests on a face: that
+    # is upright for a cube, and it did not raise). Checked before any physics step: left to
+    # physics, the cube falls onto a face and is upright again.
     world.reset(4)
     pos, _ = world.block_pose("cube_r3")
-    on_side = np.array([math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0])
-    world.set_block_pose("cube_r3", pos, on_side)
-    world.settle(1.0)
+    on_edge = np.array([math.cos(math.pi / 8), math.sin(math.pi / 8), 0.0, 0.0])
+    world.set_block_pose("cube_r3", pos + [0, 0, 0.025 * (math.sqrt(2) - 1)], on_edge)
     with pytest.raises(BlockFell):
         planner.place_block(world, "cube_r3", np.array([0.5, 0.0, 0.025]), 0.0)
 
@@ -273,7 +275,7 @@ def test_place_trials_draw_from_their_own_generators(monkeypatch: pytest.MonkeyP
     report = outcome.to_json()
     assert report["failed_trials"] == expected
     assert set(report) >= {"trials", "success_rate", "position_error_mm", "yaw_error_deg",
-                           "real_time_factor", "ik_solve_ms", "failed_trials"}
+                           "real_time_factor", "ik_solve_ms", "failed_trials", "outliers"}
     alone = place.run_trials(1, 5, start=expected[-1])
     assert list(alone.failed_trials) == [expected[-1]]
 
@@ -286,3 +288,17 @@ def test_a_place_trial_replays_alone() -> None:
     count = len(alone.position_errors_mm)
     assert both.position_errors_mm[-count:] == alone.position_errors_mm
     assert both.yaw_errors_deg[-count:] == alone.yaw_errors_deg
+
+
+def test_outlying_placements_are_listed_with_their_trials() -> None:
+    outcome = place.Outcome(
+        trials=3, successes=3,
+        position_errors_mm=(0.3, 2.5, 0.4, 0.2), yaw_errors_deg=(0.1, 0.2, 1.3, 0.1),
+        physics_rtf=20.0, end_to_end_rtf=10.0, ik_solve_ms=(0.2,), failures=(),
+        placement_trials=(4, 4, 7, 9),
+    )
+    assert outcome.outliers == [
+        {"trial": 4, "position_error_mm": 2.5, "yaw_error_deg": 0.2},
+        {"trial": 7, "position_error_mm": 0.4, "yaw_error_deg": 1.3},
+    ]
+    assert outcome.to_json()["outliers"] == outcome.outliers
