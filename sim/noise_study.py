@@ -33,6 +33,7 @@ class StudyRow:
 
     position_mm: float
     yaw_deg: float
+    sloppy_p: float
     samples: int
     outcomes: dict[str, int]
     median_error_mm: float
@@ -65,13 +66,13 @@ def sample(world: World, hand: Hand, rng: np.random.Generator) -> tuple[str, flo
     return ("intended cell" if intended else "other cell"), error
 
 
-def study(sigmas_mm: list[float], samples: int, seed: int, yaw_deg: float = 0.0
-          ) -> list[StudyRow]:
+def study(sigmas_mm: list[float], samples: int, seed: int, yaw_deg: float = 0.0,
+          sloppy_p: float = 0.0, drop_mm: float = 10.0) -> list[StudyRow]:
     """Run `samples` placements at each noise level (the same seeds at every level)."""
     world = World.load()
     rows = []
     for sigma in sigmas_mm:
-        noise = MotorNoise(position_mm=sigma, yaw_deg=yaw_deg)
+        noise = MotorNoise(position_mm=sigma, yaw_deg=yaw_deg, sloppy_p=sloppy_p, drop_mm=drop_mm)
         outcomes: Counter[str] = Counter()
         errors = []
         for k in range(samples):
@@ -81,7 +82,7 @@ def study(sigmas_mm: list[float], samples: int, seed: int, yaw_deg: float = 0.0
             outcome, error = sample(world, hand, rng)
             outcomes[outcome] += 1
             errors.append(error)
-        rows.append(StudyRow(sigma, yaw_deg, samples, dict(outcomes),
+        rows.append(StudyRow(sigma, yaw_deg, sloppy_p, samples, dict(outcomes),
                              float(np.nanmedian(errors))))
     return rows
 
@@ -90,10 +91,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sigmas", default="1,2,4,8", help="position sigmas (mm)")
     parser.add_argument("--yaw", type=float, default=0.0, help="yaw sigma (degrees)")
+    parser.add_argument("--sloppy", type=float, default=0.0, help="probability of a drop")
+    parser.add_argument("--drop", type=float, default=10.0, help="height of a drop (mm)")
     parser.add_argument("--samples", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    rows = study([float(s) for s in args.sigmas.split(",")], args.samples, args.seed, args.yaw)
+    rows = study([float(s) for s in args.sigmas.split(",")], args.samples, args.seed, args.yaw,
+                 args.sloppy, args.drop)
     for row in rows:
         print(json.dumps(row.__dict__))
 
