@@ -75,9 +75,9 @@ class PlaceSettings:
     miss_yaw: float = math.radians(10.0)
     park: bool = True  # return to the ready pose after each placement, clear of the human
     suction_time: float = 0.2  # the cup's adhesion ramps on (and off) over this long
-    # The cup stops this far above the cube's top face to take it: inside the cup's 1 mm
-    # contact margin (assets/suction.xml), so the adhesion has contacts to pull through,
-    # without pressing the cube into the table.
+    # The cup stops this far above the cube's top face to take it: inside the cup's 3 mm
+    # contact gap (assets/suction.xml), so the adhesion has contacts to pull the cube up
+    # through, without the tool pressing the cube into the table.
     cup_standoff: float = 5e-4
     suction_tilt: float = math.radians(3.0)  # held cube tilted more than this on the cup: lost
 
