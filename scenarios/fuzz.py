@@ -234,9 +234,9 @@ def _file_case(rng: random.Random) -> tuple[tuple[str, bytes | None], ...]:
 
 def _run_case(rng: random.Random) -> Case:
     if rng.random() < 0.55:
-        files = _file_case(rng)
+        file_case = _file_case(rng)
         extra = rng.choice([(), ("--no-record",), ("--robot", "ppbr"), ("--workers", "1")])
-        return Case("run-file", ("run", "{dir}/s.toml", "--out", "{dir}/out", *extra), files)
+        return Case("run-file", ("run", "{dir}/s.toml", "--out", "{dir}/out", *extra), file_case)
     if rng.random() < 0.15:
         which = rng.choice([("{dir}/x.toml", (("x.toml", None),)),
                             ("{dir}/missing.toml", ()), ("{dir}/no\0pe.toml", ()),

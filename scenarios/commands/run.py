@@ -318,9 +318,9 @@ def _play_in_workers(jobs: list[PlayJob], workers: int) -> None:
                 process.start()
                 running.append(process)
             multiprocessing.connection.wait([p.sentinel for p in running], timeout=1.0)
-            for process in [p for p in running if not p.is_alive()]:
-                process.join()
-                running.remove(process)
+            for finished in [p for p in running if not p.is_alive()]:
+                finished.join()
+                running.remove(finished)
     except BaseException:
         _stop(running)
         raise
