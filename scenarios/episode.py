@@ -45,7 +45,7 @@ def physical_world(scenario: Scenario) -> PhysicalWorld:
     """The scenario's physical world: its seed and its anchor."""
     anchor = scenario.anchor_pose()
     return PhysicalWorld(scenario.seed, (anchor.x, anchor.y), math.radians(anchor.yaw_deg),
-                         gripper=_gripper(scenario.gripper))
+                         gripper=_gripper(scenario.gripper), human_motor=scenario.human_motor)
 
 
 def _gripper(name: str) -> Gripper:

@@ -23,6 +23,7 @@ from ppbr.policies import HUMANS, ROBOTS
 from scenarios.commands.parsing import MAX_FINITE_BETA, cut, shown
 from scenarios.records import MODEL_KEYS
 from sim.layout import GRIPPERS, WORKSPACE
+from sim.motor_noise import MotorNoise
 
 CONVENTIONS: tuple[str, ...] = ("paper", "consistent")
 
@@ -73,6 +74,7 @@ _KNOWN_KEYS: frozenset[str] = frozenset(
         "anchor",
         "seed",
         "gripper",
+        "human_motor",
     }
 )
 
@@ -112,6 +114,9 @@ class Scenario:
     source: str = "<memory>"
     robots: tuple[str, ...] = ()
     """Robots `ppbr-sim run` plays side by side when the command line names none."""
+    human_motor: MotorNoise = field(default_factory=MotorNoise)
+    """The human hand's motor noise (table [human_motor]: position_mm, yaw_deg, sloppy_p,
+    drop_mm); zero by default, so the hand places as precisely as it can."""
     gripper: str = "jaws"
     """The robot's end effector: "jaws" (parallel, friction grasp) or "suction" (vacuum cup:
     places corner cells too)."""
@@ -149,6 +154,7 @@ class Scenario:
         human: str | None = None,
         true_goal: str | None = None,
         gripper: str | None = None,
+        human_noise: tuple[float, float] | None = None,
     ) -> Scenario:
         """A copy with command-line overrides, validated like the file's own fields.
 
@@ -161,6 +167,11 @@ class Scenario:
             changes["human"] = _choice(human, HUMANS, self.source, "human")
         if seed is not None:
             changes["seed"] = _integer(seed, self.source, "seed")
+        if human_noise is not None:
+            position_mm, yaw_deg = human_noise
+            changes["human_motor"] = _motor(
+                {**_motor_table(self.human_motor), "position_mm": position_mm,
+                 "yaw_deg": yaw_deg}, self.source, "--human-noise")
         if gripper is not None:
             changes["gripper"] = _choice(gripper, GRIPPERS, self.source, "gripper")
         if true_goal is not None:
@@ -316,10 +327,34 @@ def from_dict(
         source=source,
         robots=_robot_list(raw.get("robots", []), source),
         gripper=_choice(raw.get("gripper", "jaws"), GRIPPERS, source, "gripper"),
+        human_motor=_motor(raw.get("human_motor", {}), source),
     )
     if known_goals is None:  # the library's goals: the players can be built and checked
         check_players(scenario)
     return scenario
+
+
+MOTOR_KEYS: tuple[str, ...] = ("position_mm", "yaw_deg", "sloppy_p", "drop_mm")
+
+
+def _motor_table(noise: MotorNoise) -> dict[str, float]:
+    return {k: float(getattr(noise, k)) for k in MOTOR_KEYS}
+
+
+def _motor(value: Any, source: str, key: str = "human_motor") -> MotorNoise:
+    """The [human_motor] table as a `sim.motor_noise.MotorNoise` (every key checked)."""
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f"{source}: field {key!r}: expected a table of "
+                            f"{', '.join(MOTOR_KEYS)}, got {shown(value)}")
+    extra = sorted(set(value) - set(MOTOR_KEYS))
+    if extra:
+        raise ScenarioError(f"{source}: field '{key}.{cut(str(extra[0]))}': unknown key; "
+                            f"keys are {', '.join(MOTOR_KEYS)}")
+    numbers = {k: _number(v, source, f"{key}.{k}") for k, v in value.items()}
+    try:
+        return MotorNoise(**numbers)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: field {key!r}: {exc}") from None
 
 
 def _name(value: Any, source: str) -> str:

@@ -95,3 +95,15 @@ def check_seed(value: int | None, flag: str = "--seed") -> None:
     """A seed: an integer >= 0 (None: not given); numpy refuses negative seeds."""
     if isinstance(value, int) and value < 0:
         raise CliError(f"{flag} must be an integer >= 0, got {value}")
+
+
+def parse_noise(text: str, flag: str = "--human-noise") -> tuple[float, float]:
+    """MM[,DEG]: the hand's position σ (mm) and yaw σ (degrees; default: the same number)."""
+    parts = [t.strip() for t in text.split(",")]
+    try:
+        numbers = [float(t) for t in parts]
+    except ValueError:
+        numbers = []
+    if not 1 <= len(numbers) <= 2 or not all(0.0 <= v < math.inf for v in numbers):
+        raise CliError(f"{flag} must be MM or MM,DEG (numbers >= 0), got {shown(text)}")
+    return numbers[0], numbers[-1]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from scenarios.commands.parsing import CliError, check_count, check_seed, shown
+from scenarios.commands.parsing import CliError, check_count, check_seed, parse_noise, shown
 from scenarios.journal import (
     JOURNAL_SUFFIX,
     JournalObserver,
@@ -78,6 +78,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--gripper", choices=("jaws", "suction"), default=None,
         help="the robot's end effector (default: the scenario's, else jaws); suction also "
         "places cells with neighbours across both horizontal axes",
+    )
+    parser.add_argument(
+        "--human-noise", default=None, metavar="MM[,DEG]",
+        help="the human hand's motor noise: σ of each release's position error (mm) and of "
+        "its yaw (degrees; default the same number); overrides the scenario's [human_motor]",
     )
     parser.add_argument(
         "--video", action="store_true",
@@ -208,7 +213,9 @@ def _validated(args: argparse.Namespace) -> tuple[list[PlayJob], Path, int, str]
         raise CliError(f"--record-hz must be in (0, {MAX_RECORD_HZ:g}], got {args.record_hz:g}")
     try:
         base = load(args.scenario)
-        base = base.with_overrides(prior=args.prior, seed=args.seed, gripper=args.gripper)
+        noise = parse_noise(args.human_noise) if args.human_noise is not None else None
+        base = base.with_overrides(prior=args.prior, seed=args.seed, gripper=args.gripper,
+                                   human_noise=noise)
         robots = _robots(args, base.run_robots())
         scenarios = [base.with_overrides(robot=robot) for robot in robots]
         for scenario in scenarios:  # a --robot the file's own check did not cover

@@ -23,12 +23,15 @@ if TYPE_CHECKING:  # the annotations only: mujoco loads when an episode begins
     from planner.pick_place import PickPlace
     from sim.hand import Hand
     from sim.layout import Gripper
-    from sim.perception import LatticeFrame
+    from sim.motor_noise import MotorNoise
+    from sim.perception import LatticeFrame, Perception
     from sim.world import Owner, World
 
 SETTLE_BEFORE_PERCEIVING_S = 2.0
 """Longest wait for the blocks to rest before perception reads them (placements settle in
 well under a second; a block still moving after this is reported as `moving`)."""
+MOTOR_NOISE_STREAM = 0x4D4E
+"""Second word of the hand's noise generator's seed, [world seed, this]: its own stream."""
 TIE_ROUNDING_M = 1e-3
 """Cell distances to the workspace centre are compared rounded to 1 mm, so that perception
 noise in the lattice frame never breaks a tie between symmetric cells."""
@@ -97,14 +100,17 @@ class PhysicalWorld:
         anchor_xy: tuple[float, float],
         anchor_yaw: float,
         gripper: Gripper = "jaws",
+        human_motor: MotorNoise | None = None,
     ) -> None:
         self.seed = seed
         self.gripper: Gripper = gripper
+        self.human_motor = human_motor
         self.anchor_xy = (float(anchor_xy[0]), float(anchor_xy[1]))
         self.anchor_yaw = float(anchor_yaw)
         self.frame: LatticeFrame | None = None
         self.structure: frozenset[Cell] = frozenset()
         self._scene: _Scene | None = None
+        self._seen: Perception | None = None
 
     @property
     def physics(self) -> World | None:
@@ -129,7 +135,11 @@ class PhysicalWorld:
         if on_tick is not None and tick_hz:
             every = max(1, round(1.0 / (tick_hz * physics.timestep)))
             physics.add_listener(on_tick, every)
-        self._scene = _Scene(physics, Hand(physics), PickPlace(gripper=self.gripper))
+        # The hand's noise draws from its own stream of the world's seed: the players' draws,
+        # and so the symbolic twin, stay the same whatever the noise.
+        noise_rng = np.random.default_rng([self.seed, MOTOR_NOISE_STREAM])
+        hand = Hand(physics, noise=self.human_motor, rng=noise_rng)
+        self._scene = _Scene(physics, hand, PickPlace(gripper=self.gripper))
         anchor = (*self.anchor_xy, self.anchor_yaw)
         return WorldInfo(self.kind, physics=physics, seed=self.seed, anchor=anchor)
 
@@ -160,6 +170,12 @@ class PhysicalWorld:
         scene = self.scene
         frame = self.frame or self._first_frame()
         pos, yaw = frame.cell_to_world(plan.cell)
+        if plan.actor == "robot" and self._seen is not None and self._seen.frame is not None:
+            from sim.targets import robot_target
+
+            # Beside the blocks as perceived, not as the ideal lattice has them.
+            target = robot_target(self._seen, plan.cell)
+            pos, yaw = target.pos, target.yaw
         if plan.actor == "human":
             scene.hand.place(plan.block, pos, yaw)
         else:
@@ -179,6 +195,7 @@ class PhysicalWorld:
             return Perceived(None, tuple(sorted(seen.faults.items())))
         self.frame = seen.frame
         self.structure = seen.structure
+        self._seen = seen
         return Perceived(seen.state)
 
     def sim_time(self) -> float | None:
