@@ -1,4 +1,5 @@
-"""`ppbr-sim sweep --physical`: the symbolic sweep's cross product, played in MuJoCo.
+"""`ppbr-sim sweep --physical`: the symbolic sweep's cross product, played in MuJoCo
+(dispatch, streaming and resume: `scenarios.sweeps`; this module plays one job and tabulates).
 
 Each episode k of cell c draws its policies from the seed sequence (seed, c, k), exactly as the
 symbolic sweep does, so every physical episode has a symbolic twin: the two must build the
@@ -9,36 +10,25 @@ Anchors are drawn at random in the workspace from each episode's own seed.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-import time
-from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from scenarios.commands.parsing import CliError
-from scenarios.sweep_spec import SweepSpec
+from scenarios.sweeps.jobs import EpisodeJob
 
 
-@dataclass(frozen=True)
-class EpisodeJob:
-    """One physical episode of a sweep cell."""
+class Cell(Protocol):
+    """What the rows read of a cell (`symbolic.SweepCell` or a cell named by its lines)."""
 
-    cell: int
-    k: int
+    index: int
     goals: tuple[str, ...]
     true_goal: str
     prior: float
     human: str
     robot: str
-    seed: tuple[int, int, int]
-    model: tuple[tuple[str, Any], ...]
-    robot_options: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -65,7 +55,8 @@ def world_seed(seed: tuple[int, ...]) -> int:
 
 
 def play(job: EpisodeJob) -> EpisodeOutcome:
-    """Run one job in physics and symbolically (a worker process calls this)."""
+    """Run one job in physics and symbolically (a worker process calls this); its .rrd and
+    .mp4 go where the job says."""
     from scenarios.episode import run_episode
     from scenarios.scenario import Scenario
     from scenarios.symbolic import prior_for
@@ -86,12 +77,16 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
         human=job.human,
         robot=job.robot,
         anchor=None,
-        seed=world_seed(job.seed),
+        seed=world_seed(job.policy_seed),
         robot_options=robot_options,
     )
-    result = run_episode(scenario, policy_seed=job.seed)
+    for path in (job.rrd_path, job.video_path):
+        if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+    result = run_episode(scenario, rrd_path=job.rrd_path, video_path=job.video_path,
+                         policy_seed=job.policy_seed)
     twin = run_symbolic(
-        job.goals, job.true_goal, prior, job.human, job.robot, seed=job.seed,
+        job.goals, job.true_goal, prior, job.human, job.robot, seed=job.policy_seed,
         robot_options=robot_options, **model,
     )
     error = None
@@ -113,26 +108,7 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
     )
 
 
-def _jobs(spec: SweepSpec) -> tuple[list[Any], list[EpisodeJob]]:
-    from scenarios.symbolic import cells
-
-    robot_options = dict(getattr(spec, "robot_options", {}))
-    cell_list = cells(
-        spec.goal_sets, spec.priors, spec.humans, spec.robots, spec.episodes, spec.seed,
-        spec.true_goals, spec.start, spec.model, robot_options,
-    )
-    model = tuple(sorted(spec.model.items()))
-    options = tuple(sorted(robot_options.items()))
-    jobs = [
-        EpisodeJob(c.index, k, c.goals, c.true_goal, c.prior, c.human, c.robot,
-                   (c.seed, c.index, k), model, options)
-        for c in cell_list
-        for k in range(c.episodes)
-    ]
-    return cell_list, jobs
-
-
-def _rows(cell_list: list[Any], outcomes: list[EpisodeOutcome]) -> list[dict[str, Any]]:
+def _rows(cell_list: Sequence[Cell], outcomes: Sequence[EpisodeOutcome]) -> list[dict[str, Any]]:
     by_cell: dict[int, list[EpisodeOutcome]] = {}
     for outcome in outcomes:
         by_cell.setdefault(outcome.cell, []).append(outcome)
@@ -160,66 +136,6 @@ def _rows(cell_list: list[Any], outcomes: list[EpisodeOutcome]) -> list[dict[str
             }
         )
     return rows
-
-
-def _progress(done: int, total: int, outcome: EpisodeOutcome, start: float) -> None:
-    mark = outcome.status if outcome.status != "ok" else ("success" if outcome.success else "miss")
-    sys.stderr.write(
-        f"\r[physical sweep] {done}/{total} episodes, last: cell {outcome.cell} "
-        f"#{outcome.k} {mark:<9} {time.perf_counter() - start:7.1f} s"
-    )
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
-def run(spec: SweepSpec, args: argparse.Namespace) -> dict[str, Any]:
-    """Run the sweep, print the table unless `args.json`, and return the JSON-able result."""
-    if spec.start:
-        raise CliError("--state: the physical sweep starts from the empty table; omit --state")
-    cell_list, jobs = _jobs(spec)
-    start = time.perf_counter()
-    outcomes: list[EpisodeOutcome] = []
-    sys.stderr.write(
-        f"[physical sweep] {len(jobs)} episodes in {len(cell_list)} cells, "
-        f"{spec.workers} worker(s)\n"
-    )
-    if spec.workers <= 1:
-        for job in jobs:
-            outcomes.append(play(job))
-            _progress(len(outcomes), len(jobs), outcomes[-1], start)
-    else:
-        with ProcessPoolExecutor(max_workers=spec.workers) as pool:
-            for outcome in pool.map(play, jobs):
-                outcomes.append(outcome)
-                _progress(len(outcomes), len(jobs), outcome, start)
-    rows = _rows(cell_list, outcomes)
-    faults = Counter(o.fault_type for o in outcomes if o.fault_type is not None)
-    completed = [o for o in outcomes if o.status == "ok"]
-    result: dict[str, Any] = {
-        "rows": rows,
-        "episodes": len(outcomes),
-        "faults": dict(faults),
-        "fault_details": [
-            {"cell": o.cell, "k": o.k, "status": o.status, "error": o.error}
-            for o in outcomes
-            if o.error
-        ],
-        "agreement": {
-            "compared": len(completed),
-            "agree": sum(o.built_goal == o.symbolic_built_goal for o in completed),
-        },
-        "wall_seconds": time.perf_counter() - start,
-        "sim_seconds": sum(o.sim_s for o in outcomes),
-    }
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "physical_sweep.json").write_text(json.dumps(result, indent=2) + "\n")
-        result["files"] = [str(out / "physical_sweep.json")]
-    if not args.json:
-        print(format_table(result))
-    return result
 
 
 def _rate(value: float | None) -> str:

@@ -83,6 +83,8 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
             raise CliError(f"--robots: unknown robot model {r!r}; choose from {ROBOTS}")
     if args.episodes < 1:
         raise CliError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.seed < 0:
+        raise CliError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.workers < 1:
         raise CliError(f"--workers must be at least 1, got {args.workers}")
     if args.convention not in ("paper", "consistent"):
@@ -108,3 +110,44 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
         model,
         {"prefer": prefer},
     )
+
+
+def spec_to_json(spec: SweepSpec, mode: str) -> dict[str, Any]:
+    """The grid a sweep folder holds (DIR/sweep.json): everything but how it was run."""
+    return {
+        "mode": mode,
+        "goal_sets": [list(g) for g in spec.goal_sets],
+        "true_goals": None if spec.true_goals is None else list(spec.true_goals),
+        "priors": list(spec.priors),
+        "humans": list(spec.humans),
+        "robots": list(spec.robots),
+        "episodes": spec.episodes,
+        "seed": spec.seed,
+        "start": [list(c) for c in spec.start],
+        "model": {k: _finite(v) for k, v in spec.model.items()},
+        "robot_options": {k: list(v) if isinstance(v, tuple) else v
+                          for k, v in spec.robot_options.items()},
+    }
+
+
+def spec_from_json(data: dict[str, Any], workers: int = 1) -> SweepSpec:
+    """The SweepSpec of a DIR/sweep.json (what `sweep --summarize DIR` plots)."""
+    return SweepSpec(
+        tuple(tuple(g) for g in data["goal_sets"]),
+        None if data["true_goals"] is None else tuple(data["true_goals"]),
+        tuple(data["priors"]),
+        tuple(data["humans"]),
+        tuple(data["robots"]),
+        data["episodes"],
+        data["seed"],
+        workers,
+        tuple(tuple(c) for c in data["start"]),
+        {k: float(v) if v in ("inf", "-inf") else v for k, v in data["model"].items()},
+        {k: tuple(v) if isinstance(v, list) else v for k, v in data["robot_options"].items()},
+    )
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value

@@ -10,7 +10,6 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -144,8 +143,15 @@ def run_cell(cell: SweepCell) -> dict[str, Any]:
 
 
 def sweep(cell_list: Sequence[SweepCell], workers: int = 1) -> list[dict[str, Any]]:
-    """Every cell's row, in order; `workers` > 1 runs cells in worker processes."""
-    if workers <= 1 or len(cell_list) < 2:
-        return [run_cell(c) for c in cell_list]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(run_cell, cell_list, chunksize=max(1, len(cell_list) // workers)))
+    """Every cell's row, in order; `workers` > 1 runs batches of episodes in worker processes
+    (`scenarios.sweeps`: the engine `ppbr-sim sweep` uses). An episode that raises is counted
+    in its row's `errors` and left out of its success rate."""
+    from scenarios.sweeps import engine
+    from scenarios.sweeps.backends import make_backend
+    from scenarios.sweeps.jobs import jobs_of_cells
+    from scenarios.sweeps.summary import symbolic_result
+
+    lines: list[dict[str, Any]] = []
+    backend = make_backend("pool", workers, "symbolic", None, None, True)
+    engine.run(jobs_of_cells(cell_list, "symbolic"), backend, None, None, lines)
+    return symbolic_result(lines)["rows"]

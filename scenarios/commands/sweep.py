@@ -13,11 +13,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ppbr.blocks import BlocksError
-from ppbr.errors import PPBRError
-from ppbr.policies import HUMANS, ROBOTS, PolicyError
+from ppbr.policies import HUMANS, ROBOTS
 from scenarios.commands.parsing import CliError
-from scenarios.sweep_spec import SweepSpec, parse_spec
+from scenarios.sweep_spec import SweepSpec, parse_spec, spec_from_json, spec_to_json
+from scenarios.sweeps.backends import BACKENDS
+from scenarios.sweeps.store import Store, check_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -72,35 +72,66 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--beta-r", default="1", help="β^R inside the models (1)")
     parser.add_argument("--convention", default="paper", help="'paper' or 'consistent'")
     parser.add_argument("--gamma", default="1", help="discount γ per round (1)")
-    parser.add_argument("--out", default=None, help="write sweep.csv and sweep.png here")
+    runs = parser.add_argument_group(
+        "where results go",
+        "With --out DIR every finished episode is appended at once to DIR/episodes.jsonl "
+        "(one flushed JSON line: its cell key, seed, episode index k, outcome, fault type); "
+        "DIR/sweep.csv, DIR/sweep.png and DIR/summary.json are built from that file. A sweep "
+        "killed at any point keeps every finished episode: --resume DIR runs the rest.",
+    )
+    runs.add_argument("--out", default=None, metavar="DIR", help="stream results here")
+    runs.add_argument(
+        "--resume", default=None, metavar="DIR",
+        help="finish the sweep in DIR: run only the episodes that have no line yet (the grid "
+        "comes from DIR/sweep.json; grid options given must match it)",
+    )
+    runs.add_argument(
+        "--force", action="store_true",
+        help="--out DIR already holds a sweep: delete its results and start over",
+    )
+    runs.add_argument(
+        "--summarize", default=None, metavar="DIR",
+        help="rebuild DIR's CSV, PNG, summary.json and table from DIR/episodes.jsonl alone",
+    )
+    runs.add_argument(
+        "--record", action="store_true",
+        help="physical: a Rerun recording per episode, DIR/episodes/c<cell>-k<k>.rrd",
+    )
+    runs.add_argument(
+        "--video", action="store_true",
+        help="physical: an MP4 per episode, DIR/episodes/c<cell>-k<k>.mp4",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument(
-        "--workers", type=int, default=None, help="worker processes (symbolic 1, physical 2)"
+    engine = parser.add_argument_group(
+        "where episodes run",
+        "pool (default): worker processes on this machine; ray: Ray actors, one per CPU, on a "
+        "local Ray instance or, with --address, on an existing cluster (pip install -e "
+        "'.[ray]'). A worker that dies under an episode is replaced and the episode tried "
+        "once more, then recorded as an error; the sweep goes on.",
+    )
+    engine.add_argument("--backend", choices=BACKENDS, default="pool", help="(pool)")
+    engine.add_argument(
+        "--address", default=None,
+        help="ray: join this cluster (HOST:PORT of a head started by 'ray start --head')",
+    )
+    engine.add_argument(
+        "--workers", type=int, default=None,
+        help="workers (pool: symbolic 1, physical 2; ray: every CPU of the instance)",
+    )
+    engine.add_argument(
+        "--episode-timeout", type=float, default=None, metavar="S",
+        help=f"an episode still running after S seconds is killed and recorded as an error "
+        f"(physical {PHYSICAL_TIMEOUT_S:.0f}; symbolic: none)",
     )
     parser.set_defaults(func=_run)
+    global _DEFAULTS
+    _DEFAULTS = parser
 
 
-def symbolic_sweep(spec: SweepSpec) -> dict[str, Any]:
-    """Rows of success rates and the cross-play table (mean over priors and true goals)."""
-    from scenarios.symbolic import cells, sweep
-
-    cell_list = cells(
-        spec.goal_sets,
-        spec.priors,
-        spec.humans,
-        spec.robots,
-        spec.episodes,
-        spec.seed,
-        spec.true_goals,
-        spec.start,
-        spec.model,
-        spec.robot_options,
-    )
-    try:
-        rows = sweep(cell_list, spec.workers)
-    except (PolicyError, BlocksError, PPBRError) as exc:
-        raise CliError(str(exc)) from exc
-    return {"rows": rows, "cross_play": cross_play(rows)}
+PHYSICAL_TIMEOUT_S = 600.0
+"""A bare physical episode takes ~1.2 s wall, a slow one under load ~20 s: ten minutes is a
+hang, not a slow episode."""
+_DEFAULTS: argparse.ArgumentParser | None = None
 
 
 def cross_play(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -111,30 +142,155 @@ def cross_play(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     return {h: {r: sum(v) / len(v) for r, v in by.items()} for h, by in table.items()}
 
 
-def _run(args: argparse.Namespace) -> int:
-    if args.physical:
-        from scenarios import physical_sweep  # imports mujoco: only when asked for
+def _mode(args: argparse.Namespace) -> str:
+    return "physical" if args.physical else "symbolic"
 
-        result = physical_sweep.run(parse_spec(args), args)
-        if args.json:
-            print(json.dumps(result, indent=2))
-        if result["episodes"] and not result["agreement"]["compared"]:
-            print(f"ppbr-sim sweep: every one of the {result['episodes']} physical episodes "
-                  "faulted; nothing to compare", file=sys.stderr)
-            return 1
-        return 0
+
+def _validate(args: argparse.Namespace, mode: str) -> None:
+    if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
+        raise CliError(f"--out {args.out!r} and --resume {args.resume!r} name two folders")
+    out = args.out or args.resume
+    if (args.record or args.video) and mode != "physical":
+        raise CliError("--record and --video need --physical (symbolic episodes have no scene)")
+    if (args.record or args.video) and out is None:
+        raise CliError("--record and --video need --out DIR (the files go to DIR/episodes/)")
+    if args.force and args.resume is not None:
+        raise CliError("--force starts over, --resume finishes: give one")
+    if args.address is not None and args.backend != "ray":
+        raise CliError("--address needs --backend ray")
+    if args.episode_timeout is not None and not args.episode_timeout > 0:
+        raise CliError(f"--episode-timeout must be a positive number, got {args.episode_timeout}")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise CliError("--backend ray needs Ray: pip install -e '.[ray]'") from None
+
+
+def _grid_spec(args: argparse.Namespace, mode: str, store: Store | None) -> SweepSpec:
+    """The sweep's grid: from the options, or (--resume with no grid option) DIR/sweep.json."""
     spec = parse_spec(args)
-    result = symbolic_sweep(spec)
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        write_csv(result["rows"], out / "sweep.csv")
-        plot(result["rows"], spec, out / "sweep.png")
-        result["files"] = [str(out / "sweep.csv"), str(out / "sweep.png")]
+    if args.resume is None or store is None:
+        return spec
+    manifest = store.read_manifest()
+    if manifest is None:
+        raise CliError(f"--resume {args.resume!r}: no sweep.json there; nothing to resume")
+    if manifest["spec"]["mode"] != mode:
+        raise CliError(f"--resume {args.resume!r} holds a {manifest['spec']['mode']} sweep; "
+                       f"add --{manifest['spec']['mode']}")
+    assert _DEFAULTS is not None
+    plain = _DEFAULTS.parse_args([f"--{mode}"])
+    asked, default = spec_to_json(spec, mode), spec_to_json(parse_spec(plain), mode)
+    if asked != default:  # grid options given: they must be the folder's
+        for name, value in manifest["spec"].items():
+            if asked[name] != value:
+                raise CliError(f"--resume {args.resume!r}: the folder's sweep has {name} "
+                               f"{value!r}, the options ask for {asked[name]!r}")
+    return spec_from_json(manifest["spec"], spec.workers)
+
+
+def _prepare(args: argparse.Namespace, spec: SweepSpec, mode: str, out: Path) -> Store:
+    """Check DIR before any work and claim it (DIR/sweep.json) unless resuming."""
+    store = Store(out)
+    if args.resume is None:
+        check_out(out)
+        held = store.read_manifest() is not None or bool(store.records())
+        if held and not args.force:
+            raise CliError(f"--out {str(out)!r} already holds a sweep's results; --resume "
+                           f"{str(out)!r} finishes it, --force starts over")
+        if held:
+            store.clear()
+        store.write_manifest({"spec": spec_to_json(spec, mode), "version": 1})
+    return store
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.summarize is not None:
+        return _summarize(Path(args.summarize), args)
+    mode = _mode(args)
+    _validate(args, mode)
+    out_text = args.out or args.resume
+    out = Path(out_text) if out_text is not None else None
+    if args.resume is not None:
+        if not Path(args.resume).is_dir():
+            raise CliError(f"--resume {args.resume!r} is not a folder; nothing to resume")
+        check_out(Path(args.resume))
+    store = Store(out) if args.resume is not None and out is not None else None
+    workers_given = args.workers is not None
+    spec = _grid_spec(args, mode, store)
+    if mode == "physical" and spec.start:
+        raise CliError("--state: the physical sweep starts from the empty table; omit --state")
+    if out is not None:
+        store = _prepare(args, spec, mode, out)
+    from scenarios.sweeps import engine
+    from scenarios.sweeps.backends import make_backend
+    from scenarios.sweeps.jobs import jobs_for
+
+    jobs = jobs_for(spec, mode, out, args.record, args.video)
+    timeout = args.episode_timeout
+    if timeout is None and mode == "physical":
+        timeout = PHYSICAL_TIMEOUT_S
+    backend = make_backend(args.backend, spec.workers, mode, timeout, args.address,
+                           workers_given)
+    sink: list[dict[str, Any]] = []
+    progress = engine.Progress(f"{mode} sweep", len(jobs), 0)
+    try:
+        stats = engine.run(jobs, backend, store, progress, sink)
+    except KeyboardInterrupt:
+        if out is not None:
+            print(f"sweep interrupted; the finished episodes are in {out}/episodes.jsonl: "
+                  f"finish with --resume {out}", file=sys.stderr)
+        raise
+    records = store.records() if store is not None else sink
+    sys.stderr.write(
+        f"[{mode} sweep] {stats.ran} episode(s) run, {stats.resumed} already done, "
+        f"backend {backend.name} x{backend.workers}, {stats.wall_s:.1f} s wall, "
+        f"{stats.retries} retried\n"
+    )
+    return _report(mode, spec, records, out, args, stats.wall_s)
+
+
+def _summarize(out: Path, args: argparse.Namespace) -> int:
+    store = Store(out)
+    if not out.is_dir():
+        raise CliError(f"--summarize {str(out)!r} is not a folder")
+    manifest = store.read_manifest()
+    if manifest is None:
+        raise CliError(f"--summarize {str(out)!r}: no sweep.json there")
+    records = store.records()
+    if not records:
+        raise CliError(f"--summarize {str(out)!r}: no finished episode in episodes.jsonl")
+    mode = manifest["spec"]["mode"]
+    return _report(mode, spec_from_json(manifest["spec"]), records, out, args, None)
+
+
+def _report(mode: str, spec: SweepSpec, records: list[dict[str, Any]], out: Path | None,
+            args: argparse.Namespace, wall_s: float | None) -> int:
+    """Summary from the lines; files, table or JSON; the exit status."""
+    from scenarios.sweeps.summary import result_of, write_outputs
+
+    result = result_of(mode, records)
+    result["wall_seconds"] = wall_s
+    if out is not None and records:
+        result["files"] = write_outputs(out, mode, spec, result)
     if args.json:
         print(json.dumps(result, indent=2))
+    elif mode == "physical":
+        from scenarios.physical_sweep import format_table
+
+        print(format_table(result))
     else:
         print_tables(result, spec)
+    if mode == "physical" and result["episodes"] and not result["agreement"]["compared"]:
+        print(f"ppbr-sim sweep: every one of the {result['episodes']} physical episodes "
+              "faulted; nothing to compare", file=sys.stderr)
+        return 1
+    if mode == "symbolic" and result["episodes"] and all(
+        r["success_rate"] is None for r in result["rows"]
+    ):
+        print(f"ppbr-sim sweep: every one of the {result['episodes']} episodes erred",
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -167,13 +323,15 @@ def print_tables(result: dict[str, Any], spec: SweepSpec) -> None:
         key = (",".join(row["goals"]), row["true_goal"], row["human"], row["robot"])
         groups.setdefault(key, {})[row["prior"]] = row["success_rate"]
     for (goals, truth, human, robot), by_prior in groups.items():
-        rates = "".join(f"{by_prior[p]:>6.2f}" for p in priors)
+        rates = "".join("     -" if by_prior.get(p) is None else f"{by_prior[p]:>6.2f}"
+                        for p in priors)
         print(f"{goals:<12}{truth:<8}{human:<7}{robot:<11}{rates}")
     print("\ncross-play: mean success over goal sets, true goals and priors")
     robots = list(spec.robots)
     print(f"{'human':<8}" + "".join(f"{r:>12}" for r in robots))
     for human, by in result["cross_play"].items():
-        print(f"{human:<8}" + "".join(f"{by[r]:>12.3f}" for r in robots))
+        print(f"{human:<8}" + "".join(f"{by[r]:>12.3f}" if r in by else f"{'-':>12}"
+                                      for r in robots))
 
 
 def plot(rows: list[dict[str, Any]], spec: SweepSpec, path: Path) -> None:
