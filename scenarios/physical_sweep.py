@@ -168,8 +168,11 @@ def format_table(result: dict[str, Any]) -> str:
             lines.append(f"  cell {detail['cell']} #{detail['k']}: {detail['error']}")
     else:
         lines.append("faults: none")
+    wall = result.get("wall_seconds")
     lines.append(
-        f"{result['episodes']} episodes, {result['sim_seconds']:.0f} s simulated in "
-        f"{result['wall_seconds']:.0f} s wall"
+        f"{result['episodes']} episodes, {result['sim_seconds']:.0f} s simulated"
+        + ("" if wall is None else f" in {wall:.0f} s wall")
+        + (f"; {result['retries']} episode(s) retried on a fresh worker"
+           if result.get("retries") else "")
     )
     return "\n".join(lines)

@@ -326,6 +326,9 @@ def print_tables(result: dict[str, Any], spec: SweepSpec) -> None:
         rates = "".join("     -" if by_prior.get(p) is None else f"{by_prior[p]:>6.2f}"
                         for p in priors)
         print(f"{goals:<12}{truth:<8}{human:<7}{robot:<11}{rates}")
+    if result.get("errors"):
+        print("episodes that erred (left out of the rates): "
+              + ", ".join(f"{k} x{v}" for k, v in result["errors"].items()))
     print("\ncross-play: mean success over goal sets, true goals and priors")
     robots = list(spec.robots)
     print(f"{'human':<8}" + "".join(f"{r:>12}" for r in robots))

@@ -7,16 +7,18 @@ lets one job stop the sweep:
 - a worker that dies under a task (segfault, os._exit, a lost Ray node) gets that task tried
   once more on a fresh worker (`MAX_ATTEMPTS`; a batch is split into single jobs first), then
   each job left is an `error` line of type `WorkerDied`; retries are counted;
-- a task that runs past `timeout_s` per job has its worker killed and becomes `error` lines of
-  type `EpisodeTimeout`, not retried (it would hang again).
+- a task that runs past `timeout_s` per job has its worker killed; a batch is retried as single
+  jobs, a single job becomes an `error` line of type `EpisodeTimeout` (it would hang again).
 Workers are long-lived: each imports MuJoCo once (`jobs.warm`) and plays task after task.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -37,7 +39,7 @@ BACKENDS: tuple[str, ...] = ("pool", "ray")
 
 
 class Backend(Protocol):
-    """Runs tasks, hands every job's line to `on_done`; counts `retries`."""
+    """Runs tasks, hands every job's line to `on_done`; counts `retries` (jobs requeued)."""
 
     name: str
     workers: int
@@ -81,13 +83,14 @@ class InlineBackend:
     def run(self, tasks: Sequence[Task], on_done: OnDone) -> None:
         for task in tasks:
             for job in task:
-                on_done([execute(replace(job, crash=False))])  # no crashing the driver
+                on_done([execute(replace(job, crash=None))])  # no crashing the driver
 
 
 def _serve(conn: Connection, mode: str) -> None:
     """A pool worker: import once, then play tasks until told to stop (None) or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driver's to handle
     warm(mode)
+    conn.send("ready")  # episode timeouts count from here, not from the imports
     while True:
         try:
             task = conn.recv()
@@ -107,6 +110,11 @@ class _Slot:
     task: Task | None = None
     attempts: int = 0
     started: float = 0.0
+    ready: bool = False
+
+
+class WorkerStartError(RuntimeError):
+    """A worker process died before it could play anything: the sweep cannot run."""
 
 
 class ProcessBackend:
@@ -134,11 +142,19 @@ class ProcessBackend:
         try:
             while queue or any(s.task is not None for s in slots):
                 for s in slots:
-                    if s.task is None and queue:
+                    if not s.ready and s.conn.poll(POLL_S / 10):
+                        try:
+                            s.ready = s.conn.recv() == "ready"
+                        except (EOFError, OSError):
+                            raise WorkerStartError(
+                                f"a sweep worker died while starting (exit status "
+                                f"{s.process.exitcode}); see its output above"
+                            ) from None
+                    if s.ready and s.task is None and queue:
                         s.task, s.attempts = queue.popleft()
                         s.started = time.monotonic()
                         s.conn.send(s.task)
-                busy = [s for s in slots if s.task is not None]
+                busy = [s for s in slots if s.task is not None or not s.ready]
                 wait([s.conn for s in busy] + [s.process.sentinel for s in busy], POLL_S)
                 for i, s in enumerate(slots):
                     if s.task is None:
@@ -161,17 +177,22 @@ class ProcessBackend:
                     if s.process.is_alive():  # past its time: kill it, record the timeout
                         s.process.kill()
                         s.process.join()
-                        on_done(_timed_out(task, attempts, self.timeout_s or 0.0))
+                        if len(task) > 1:
+                            self.retries += len(task)
+                            queue.extendleft(reversed(_retry(task, attempts)))
+                        else:
+                            on_done(_timed_out(task, attempts, self.timeout_s or 0.0))
                     else:
                         s.process.join()
                         how = f"worker process exited with status {s.process.exitcode}"
                         if attempts < MAX_ATTEMPTS:
-                            self.retries += 1
+                            self.retries += len(task)
                             queue.extendleft(reversed(_retry(task, attempts)))
                         else:
                             on_done(_died(task, attempts, how))
                     s.conn.close()
-                    slots[i] = self._spawn()
+                    slots[i] = self._spawn() if queue else None  # type: ignore[call-overload]
+                slots = [s for s in slots if s is not None]
         finally:
             for s in slots:
                 try:
@@ -192,6 +213,9 @@ class _RayWorker:
     def __init__(self, mode: str) -> None:
         warm(mode)
 
+    def ready(self) -> int:
+        return os.getpid()
+
     def run(self, task: Task) -> list[dict[str, Any]]:
         return execute_batch(task)
 
@@ -209,6 +233,7 @@ class RayBackend:
         self.address = address
         self.retries = 0
         self.restarts = 0
+        self._owns = False  # this backend called ray.init, so it calls ray.shutdown
 
     def connect(self) -> None:
         """Start or join Ray; size the pool of actors."""
@@ -217,16 +242,23 @@ class RayBackend:
         import ray
 
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no reporting home from sweeps
-        if not ray.is_initialized():
+        if not ray.is_initialized():  # else: a caller's instance (tests share one)
+            self._owns = True
             if self.address:
                 ray.init(address=self.address, logging_level=logging.WARNING)
             else:
-                ray.init(num_cpus=self.workers or os.cpu_count() or 1,
+                # "local": a new instance, never one found in /tmp/ray or RAY_ADDRESS
+                ray.init(address="local", num_cpus=self.workers or os.cpu_count() or 1,
                          include_dashboard=False, logging_level=logging.WARNING)
         if not self.workers:
             self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
 
     def run(self, tasks: Sequence[Task], on_done: OnDone) -> None:
+        # Ray prints its own notices (a worker died, ...) on stdout: keep stdout for --json
+        with contextlib.redirect_stdout(sys.stderr):
+            self._run(tasks, on_done)
+
+    def _run(self, tasks: Sequence[Task], on_done: OnDone) -> None:
         import ray
         from ray.exceptions import RayActorError, RayTaskError
 
@@ -234,6 +266,7 @@ class RayBackend:
         actor_class = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_RayWorker)
         queue: deque[tuple[Task, int]] = deque((t, 1) for t in tasks)
         idle = [actor_class.remote(self.mode) for _ in range(min(self.workers, len(queue)))]
+        ray.get([a.ready.remote() for a in idle])  # timeouts count from here, not the imports
         actors = list(idle)
         flying: dict[Any, tuple[Any, Task, int, float]] = {}
 
@@ -243,6 +276,7 @@ class RayBackend:
             if queue or flying:
                 self.restarts += 1
                 fresh = actor_class.remote(self.mode)
+                ray.get(fresh.ready.remote())
                 actors.append(fresh)
                 idle.append(fresh)
 
@@ -259,7 +293,7 @@ class RayBackend:
                         lines = ray.get(ref)
                     except RayActorError as exc:
                         if attempts < MAX_ATTEMPTS:
-                            self.retries += 1
+                            self.retries += len(task)
                             queue.extendleft(reversed(_retry(task, attempts)))
                         else:
                             on_done(_died(task, attempts, f"Ray actor died ({type(exc).__name__})"))
@@ -276,12 +310,17 @@ class RayBackend:
                     for ref, (actor, task, attempts, started) in list(flying.items()):
                         if now - started > self.timeout_s * len(task):
                             del flying[ref]
-                            on_done(_timed_out(task, attempts, self.timeout_s))
+                            if len(task) > 1:
+                                self.retries += len(task)
+                                queue.extendleft(reversed(_retry(task, attempts)))
+                            else:
+                                on_done(_timed_out(task, attempts, self.timeout_s))
                             lost(actor)
         finally:
             for actor in actors:
                 ray.kill(actor, no_restart=True)
-            ray.shutdown()
+            if self._owns:
+                ray.shutdown()
 
 
 def make_backend(name: str, workers: int, mode: str, timeout_s: float | None,

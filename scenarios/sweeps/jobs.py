@@ -25,8 +25,10 @@ if TYPE_CHECKING:
 
 MODES: tuple[str, ...] = ("symbolic", "physical")
 CRASH_ENV = "PPBR_SWEEP_CRASH"
-"""Test hook: `cell:k[,cell:k...]` episodes whose worker process exits at once (os._exit),
-as a segfault would; read by the driver and carried in the job, so every backend sees it."""
+"""Test hook: `cell:k[:hang][,...]` episodes whose worker process exits at once (os._exit, as
+a segfault would) or, with `:hang`, never returns; read by the driver and carried in the job,
+so every backend sees it."""
+HANG_S = 3600.0  # how long a `:hang` episode sleeps: past any timeout a test sets
 CRASH_EXIT = 70  # the exit status of a worker the hook kills (EX_SOFTWARE)
 
 
@@ -48,7 +50,7 @@ class EpisodeJob:
     robot_options: tuple[tuple[str, Any], ...] = ()
     rrd_path: str | None = None
     video_path: str | None = None
-    crash: bool = False  # the CRASH_ENV test hook
+    crash: str | None = None  # the CRASH_ENV test hook: "exit" or "hang"
 
     @property
     def policy_seed(self) -> tuple[int, int, int]:
@@ -88,14 +90,14 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-def crash_set(text: str | None) -> frozenset[tuple[int, int]]:
-    """The CRASH_ENV value as {(cell, k)}; empty when unset."""
-    found = set()
+def crash_set(text: str | None) -> dict[tuple[int, int], str]:
+    """The CRASH_ENV value as {(cell, k): "exit" | "hang"}; empty when unset."""
+    found = {}
     for part in (text or "").split(","):
         if part.strip():
-            cell, k = part.split(":")
-            found.add((int(cell), int(k)))
-    return frozenset(found)
+            cell, k, *how = part.split(":")
+            found[(int(cell), int(k))] = how[0] if how else "exit"
+    return found
 
 
 def episode_file(out: Path, job_cell: int, k: int, suffix: str) -> Path:
@@ -139,7 +141,7 @@ def jobs_of_cells(
             jobs.append(
                 EpisodeJob(mode, c.index, k, c.goals, c.true_goal, c.prior, c.human, c.robot,
                            c.seed, tuple(c.start), model, options, rrd, mp4,
-                           (c.index, k) in crash)
+                           crash.get((c.index, k)))
             )
     return jobs
 
@@ -191,8 +193,10 @@ def warm(mode: str) -> None:
 
 def execute(job: EpisodeJob) -> dict[str, Any]:
     """Play one job; its line (never raises for what the episode does)."""
-    if job.crash:
+    if job.crash == "exit":
         os._exit(CRASH_EXIT)
+    if job.crash == "hang":
+        time.sleep(HANG_S)
     start = time.perf_counter()
     try:
         if job.mode == "physical":
