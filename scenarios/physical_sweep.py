@@ -144,15 +144,17 @@ def _rate(value: float | None) -> str:
 
 def format_table(result: dict[str, Any]) -> str:
     """Physical success beside symbolic success per cell, then faults and agreement."""
+    wide = max([len(",".join(r["goals"])) + 1 for r in result["rows"]] + [10])
+    true = max([len(r["true_goal"]) + 1 for r in result["rows"]] + [6])
     lines = [
         "physical success (completed episodes) beside symbolic success (same seeds); "
         "faults counted apart",
-        f"{'goals':<10}{'true':<6}{'prior':>6}  {'human':<7}{'robot':<11}"
+        f"{'goals':<{wide}}{'true':<{true}}{'prior':>6}  {'human':<7}{'robot':<11}"
         f"{'phys':>6}{'symb':>6}{'done':>6}{'fault':>6}{'agree':>7}",
     ]
     for row in result["rows"]:
         lines.append(
-            f"{','.join(row['goals']):<10}{row['true_goal']:<6}{row['prior']:>6.2f}  "
+            f"{','.join(row['goals']):<{wide}}{row['true_goal']:<{true}}{row['prior']:>6.2f}  "
             f"{row['human']:<7}{row['robot']:<11}{_rate(row['success_rate']):>6}"
             f"{_rate(row['symbolic_success_rate']):>6}{row['completed']:>6}{row['faults']:>6}"
             f"{row['agree']:>4}/{row['completed']:<2}"

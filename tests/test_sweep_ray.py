@@ -107,8 +107,13 @@ def _free_port() -> int:
 
 
 def test_address_joins_a_head_started_here(tmp_path: Path) -> None:
+    import secrets
+
     port = _free_port()
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "RAY_USAGE_STATS_ENABLED": "0"}
+    token = tmp_path / "auth_token"  # token auth, as the README's cluster section sets it up
+    token.write_text(secrets.token_hex(32))
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "RAY_USAGE_STATS_ENABLED": "0",
+           "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(token)}
     temp = tempfile.mkdtemp(prefix="ray-", dir="/tmp")  # short: Ray's socket paths have a limit
     # --block keeps the head in this process group: stopping it stops only this head (a plain
     # `ray stop` would stop every Ray instance on the machine, other users' too)
@@ -130,6 +135,12 @@ def test_address_joins_a_head_started_here(tmp_path: Path) -> None:
         assert run.returncode == 0, run.stderr[-2000:]
         assert "backend ray x1" in run.stderr  # the head's one CPU, not this machine's two
         assert len(read_lines(out / "episodes.jsonl")) == 48
+        wrong = {**env, "RAY_AUTH_TOKEN_PATH": str(tmp_path / "other")}
+        (tmp_path / "other").write_text(secrets.token_hex(32))
+        denied = subprocess.run([*argv[:-3], "--out", str(tmp_path / "denied")], env=wrong,
+                                capture_output=True, text=True, timeout=120)
+        assert denied.returncode == 2, denied.stderr[-2000:]  # without the head's token: refused
+        assert "cannot join the Ray cluster" in denied.stderr
     finally:
         os.killpg(head.pid, signal.SIGTERM)
         try:

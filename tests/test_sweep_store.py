@@ -197,3 +197,20 @@ def test_dead_and_hung_workers_become_error_lines_and_the_sweep_goes_on(
     assert result["retries"] > 0
     rows = {r["true_goal"] + r["human"] + r["robot"] + str(r["prior"]): r for r in result["rows"]}
     assert rows["Th2ppbr0.2"]["errors"] == 1 and rows["Th2ppbr0.2"]["episodes"] == 3
+
+
+@pytest.mark.slow  # seconds: the four 15 x 15 panels of its PNG
+def test_the_shipped_four_block_study_summarizes_from_its_lines(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    import shutil
+
+    study = tmp_path / "study"
+    shutil.copytree(ROOT / "data" / "study-4block-pairs", study)
+    assert main(["sweep", "--summarize", str(study), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["episodes"] == 105 * 2 * 2  # goal pairs x true goals x robots
+    assert result["agreement"] == {"compared": 396, "agree": 396}
+    assert result["faults"] == {"UnreachableTarget": 24}
+    faulted = {r["true_goal"] for r in result["rows"] if r["faults"]}
+    assert faulted == {"O-flat"}  # the square's last block has neighbours on both axes

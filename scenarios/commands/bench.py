@@ -12,6 +12,7 @@ SUITES: dict[str, str] = {
     "core": "Algorithm 1 against solving the oracle values of the same game",
     "blocks": "the n = 4 all-pairs analysis and a 1,000-episode symbolic sweep",
     "episode": "physical episode wall time with recording and video, against bare physics",
+    "sweep": "physical sweep episodes per wall second, 1 and 2 workers, process pool and Ray",
 }
 
 

@@ -245,7 +245,14 @@ class RayBackend:
         if not ray.is_initialized():  # else: a caller's instance (tests share one)
             self._owns = True
             if self.address:
-                ray.init(address=self.address, logging_level=logging.WARNING)
+                try:
+                    ray.init(address=self.address, logging_level=logging.WARNING)
+                except Exception as exc:  # refused, unreachable, wrong token: one line, exit 2
+                    from scenarios.commands.parsing import CliError
+
+                    first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                    raise CliError(f"--address {self.address!r}: cannot join the Ray cluster: "
+                                   f"{first}") from None
             else:
                 # "local": a new instance, never one found in /tmp/ray or RAY_ADDRESS
                 ray.init(address="local", num_cpus=self.workers or os.cpu_count() or 1,

@@ -91,9 +91,9 @@ class Store:
     def write_manifest(self, manifest: dict[str, Any]) -> None:
         """Written whole or not at all (temp file, then rename)."""
         path = self.out / MANIFEST
-        with tempfile.NamedTemporaryFile("w", dir=self.out, delete=False, suffix=".tmp") as tmp:
-            tmp.write(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp.name, path)
+        tmp = path.with_name(MANIFEST + ".tmp")
+        tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        os.replace(tmp, path)
 
     def clear(self) -> None:
         """--force: remove what a sweep writes here (nothing else in the folder)."""
