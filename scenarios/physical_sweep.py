@@ -23,12 +23,18 @@ from scenarios.sweeps.jobs import EpisodeJob
 class Cell(Protocol):
     """What the rows read of a cell (`symbolic.SweepCell` or a cell named by its lines)."""
 
-    index: int
-    goals: tuple[str, ...]
-    true_goal: str
-    prior: float
-    human: str
-    robot: str
+    @property
+    def index(self) -> int: ...
+    @property
+    def goals(self) -> tuple[str, ...]: ...
+    @property
+    def true_goal(self) -> str: ...
+    @property
+    def prior(self) -> float: ...
+    @property
+    def human(self) -> str: ...
+    @property
+    def robot(self) -> str: ...
 
 
 @dataclass(frozen=True)

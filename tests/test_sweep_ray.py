@@ -108,6 +108,7 @@ def _free_port() -> int:
 
 def test_address_joins_a_head_started_here(tmp_path: Path) -> None:
     import secrets
+    import shutil
 
     port = _free_port()
     token = tmp_path / "auth_token"  # token auth, as the README's cluster section sets it up
@@ -142,9 +143,10 @@ def test_address_joins_a_head_started_here(tmp_path: Path) -> None:
         assert denied.returncode == 2, denied.stderr[-2000:]  # without the head's token: refused
         assert "cannot join the Ray cluster" in denied.stderr
     finally:
-        os.killpg(head.pid, signal.SIGTERM)
+        os.killpg(head.pid, signal.SIGTERM)  # this head's group only; its workers follow it
         try:
-            head.wait(30)
-        except subprocess.TimeoutExpired:
+            head.wait(5)
+        except subprocess.TimeoutExpired:  # `ray start --block` lingers in its own cleanup
             os.killpg(head.pid, signal.SIGKILL)
             head.wait()
+        shutil.rmtree(temp, ignore_errors=True)

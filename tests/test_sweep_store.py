@@ -182,7 +182,7 @@ def test_dead_and_hung_workers_become_error_lines_and_the_sweep_goes_on(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv(CRASH_ENV, "1:0,2:2:hang")
-    argv = [*GRID, "--workers", "2", "--episode-timeout", "5", "--out", str(tmp_path), "--json"]
+    argv = [*GRID, "--workers", "2", "--episode-timeout", "2", "--out", str(tmp_path), "--json"]
     assert main(argv) == 0
     result = json.loads(capsys.readouterr().out)
     lines = read_lines(tmp_path / "episodes.jsonl")

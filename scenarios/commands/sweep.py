@@ -1,7 +1,9 @@
 """`ppbr-sim sweep`: success rates over the cross product of goal sets, true goals, priors,
-human models and robot models; `--symbolic` on the block world, `--physical` in MuJoCo
-(`scenarios.physical_sweep.run(args)`, same namespace). With `--out DIR` the symbolic sweep
-writes DIR/sweep.csv and DIR/sweep.png (success vs prior, one panel per true goal and human).
+human models and robot models; `--symbolic` on the block world, `--physical` in MuJoCo beside
+each episode's symbolic twin. Both run through `scenarios.sweeps` (backends pool or ray). With
+`--out DIR` each finished episode is a line of DIR/episodes.jsonl at once, and DIR/sweep.csv,
+DIR/sweep.png and DIR/summary.json are built from those lines; `--resume DIR` finishes a
+killed sweep, `--summarize DIR` rebuilds the outputs alone.
 """
 
 from __future__ import annotations
@@ -109,7 +111,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "'.[ray]'). A worker that dies under an episode is replaced and the episode tried "
         "once more, then recorded as an error; the sweep goes on.",
     )
-    engine.add_argument("--backend", choices=BACKENDS, default="pool", help="(pool)")
+    engine.add_argument("--backend", choices=BACKENDS, default="pool", help="the engine (pool)")
     engine.add_argument(
         "--address", default=None,
         help="ray: join this cluster (HOST:PORT of a head started by 'ray start --head')",

@@ -156,8 +156,10 @@ class ProcessBackend:
                         s.conn.send(s.task)
                 busy = [s for s in slots if s.task is not None or not s.ready]
                 wait([s.conn for s in busy] + [s.process.sentinel for s in busy], POLL_S)
-                for i, s in enumerate(slots):
+                kept: list[_Slot] = []
+                for s in slots:
                     if s.task is None:
+                        kept.append(s)
                         continue
                     task, attempts = s.task, s.attempts
                     if s.conn.poll():
@@ -168,11 +170,13 @@ class ProcessBackend:
                         else:
                             s.task = None
                             on_done(_with_attempts(lines, attempts))
+                            kept.append(s)
                             continue
                     limit = None if self.timeout_s is None else self.timeout_s * len(task)
                     if s.process.is_alive() and (
                         limit is None or time.monotonic() - s.started < limit
                     ):
+                        kept.append(s)
                         continue
                     if s.process.is_alive():  # past its time: kill it, record the timeout
                         s.process.kill()
@@ -191,8 +195,9 @@ class ProcessBackend:
                         else:
                             on_done(_died(task, attempts, how))
                     s.conn.close()
-                    slots[i] = self._spawn() if queue else None  # type: ignore[call-overload]
-                slots = [s for s in slots if s is not None]
+                    if queue:
+                        kept.append(self._spawn())
+                slots = kept
         finally:
             for s in slots:
                 try:
@@ -270,9 +275,10 @@ class RayBackend:
         from ray.exceptions import RayActorError, RayTaskError
 
         self.connect()
-        actor_class = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_RayWorker)
+        actor_class: Any = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_RayWorker)
         queue: deque[tuple[Task, int]] = deque((t, 1) for t in tasks)
-        idle = [actor_class.remote(self.mode) for _ in range(min(self.workers, len(queue)))]
+        count = min(self.workers, len(queue))
+        idle: list[Any] = [actor_class.remote(self.mode) for _ in range(count)]
         ray.get([a.ready.remote() for a in idle])  # timeouts count from here, not the imports
         actors = list(idle)
         flying: dict[Any, tuple[Any, Task, int, float]] = {}
