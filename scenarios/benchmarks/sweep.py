@@ -7,8 +7,11 @@ Every configuration plays the same EPISODES jobs (same seeds, so the same episod
   episode's imports count; unbiased for W > 1, where results arrive in waves);
 - cold: N / the whole call's wall, start-up (spawning, imports, starting Ray) included.
 Targets: pool steady rate with 2 workers >= 1.7x one (on this 2-core machine); Ray's time per
-episode at most 10 % above the pool's, at the same worker count. The load average before and
-after is reported: on a shared machine the figures move with it.
+episode at most 10 % above the pool's, at the same worker count. On a shared machine the rates
+move with the neighbours' load (reported before and after), so each configuration also reports
+its dispatch overhead, which the load moves much less: the wall time per episode between
+results (W / steady rate) beyond the episodes' own wall time measured inside the workers, as
+a fraction of the latter.
 """
 
 from __future__ import annotations
@@ -65,12 +68,16 @@ def _time(backend_name: str, workers: int, jobs: list[Any]) -> dict[str, Any]:
         raise BenchmarkError(f"{backend_name} x{workers}: {bad[0]['outcome']['error']}")
     n, w = len(times), workers
     steady = (n - w) / (times[-1] - times[w - 1])
+    own = [r["timing"]["wall_s"] for r in lines[w:]]  # the episodes the steady rate saw
+    own_mean = sum(own) / len(own)
     return {
+        "dispatch_overhead": (w / steady - own_mean) / own_mean,
         "steady_episodes_per_s": steady,
         "cold_episodes_per_s": n / wall,
         "wall_s": wall,
         "first_result_s": times[0] - start,
         "episode_wall_s": sum(r["timing"]["wall_s"] for r in lines) / n,
+        "load_average_1min": os.getloadavg()[0],
     }
 
 
@@ -112,10 +119,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
               f"{repeat}; {result['cpus']} CPUs, load average {load_before[0]:.1f} before, "
               f"{load_after[0]:.1f} after")
         print(f"{'config':<9}{'steady ep/s':>12}{'cold ep/s':>11}{'wall s':>8}"
-              f"{'1st result s':>13}{'episode s':>10}")
+              f"{'1st result s':>13}{'episode s':>10}{'dispatch':>10}{'load':>6}")
         for name, b in best.items():
             print(f"{name:<9}{b['steady_episodes_per_s']:>12.3f}{b['cold_episodes_per_s']:>11.3f}"
-                  f"{b['wall_s']:>8.1f}{b['first_result_s']:>13.1f}{b['episode_wall_s']:>10.2f}")
+                  f"{b['wall_s']:>8.1f}{b['first_result_s']:>13.1f}{b['episode_wall_s']:>10.2f}"
+                  f"{b['dispatch_overhead']:>+10.1%}{b['load_average_1min']:>6.1f}")
         over = result["ray_overhead_per_episode"]
         print(f"2 workers / 1: pool {result['pool_2_over_1']:.2f}x, ray "
               f"{result['ray_2_over_1']:.2f}x (target >= {SCALING_TARGET})")
