@@ -54,12 +54,14 @@ def _sweep(argv: list[str], out: Path, *extra: str) -> int:
 
 
 def test_ray_symbolic_lines_match_the_pool_and_one_worker(
-    tmp_path: Path, capsys: pytest.CaptureFixture, local_ray: None
+    tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
+    assert not ray.is_initialized()  # first in the module: the sweep starts its own instance
     assert _sweep(SYMBOLIC, tmp_path / "one") == 0
     assert _sweep(SYMBOLIC, tmp_path / "pool", "--workers", "2") == 0
     assert _sweep(SYMBOLIC, tmp_path / "ray", "--backend", "ray") == 0
-    capsys.readouterr()
+    assert not ray.is_initialized()  # ... and stops it
+    assert f"backend ray x{os.cpu_count()}" in capsys.readouterr().err  # sized to the machine
     one = comparable(tmp_path / "one")
     assert len(one) == 2 * 2 * 2 * 2 * 3
     assert comparable(tmp_path / "pool") == one
