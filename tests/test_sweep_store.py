@@ -106,6 +106,21 @@ def test_read_only_out_exits_2_before_any_work(tmp_path: Path, capsys: pytest.Ca
     assert "is not a writable folder" in capsys.readouterr().err
 
 
+def test_unwritable_out_exits_2_before_any_work_even_as_root(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import tempfile
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "NamedTemporaryFile", refuse)  # the write probe
+    assert main([*GRID, "--out", str(tmp_path / "ro")]) == 2
+    err = capsys.readouterr().err
+    assert "is not a writable folder: Permission denied" in err and err.count("\n") == 1
+    assert not (tmp_path / "ro").exists()
+
+
 def test_out_that_holds_results_needs_resume_or_force(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:

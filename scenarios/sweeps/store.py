@@ -106,9 +106,12 @@ def check_out(out: Path) -> None:
     """Before any work: DIR must be (or become) a folder we can write (CliError otherwise)."""
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {str(out)!r} is a file, not a folder")
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=out, prefix=".ppbr-write-probe-"):
             pass
     except OSError as exc:
+        if created and out.is_dir():
+            shutil.rmtree(out, ignore_errors=True)  # leave nothing behind
         raise CliError(f"--out {str(out)!r} is not a writable folder: {exc.strerror}") from None
