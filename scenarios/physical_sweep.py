@@ -179,7 +179,7 @@ def format_table(result: dict[str, Any]) -> str:
     wall = result.get("wall_seconds")
     lines.append(
         f"{result['episodes']} episodes, {result['sim_seconds']:.0f} s simulated"
-        + ("" if wall is None else f" in {wall:.0f} s wall")
+        + ("" if wall is None else f"; this run {wall:.0f} s wall")
         + (f"; {result['retries']} episode(s) retried on a fresh worker"
            if result.get("retries") else "")
     )
