@@ -13,6 +13,7 @@ SUITES: dict[str, str] = {
     "blocks": "the n = 4 all-pairs analysis and a 1,000-episode symbolic sweep",
     "episode": "physical episode wall time with recording and video, against bare physics",
     "envs": "PettingZoo/Gymnasium environment steps per second, symbolic and physical",
+    "sweep": "physical sweep episodes per wall second, 1 and 2 workers, process pool and Ray",
 }
 
 
