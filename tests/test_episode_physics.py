@@ -262,19 +262,19 @@ def test_physical_sweep_through_the_cli(capsys: pytest.CaptureFixture) -> None:
 
 @pytest.mark.slow
 def test_a_physical_sweep_whose_every_episode_faults_says_so(
-    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+    tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
-    from planner.errors import GraspLost
-    from planner.pick_place import PickPlace
+    # The square O-flat's last block has neighbours along both horizontal axes: the jaws
+    # cannot place it, whichever robot and anchor (the flat-suction scenario needs the cup).
     from scenarios.cli import main
 
-    monkeypatch.setattr(PickPlace, "place_block", _failing_place_block(GraspLost("slip")))
-    argv = ["sweep", "--physical", "--priors", "0.2", "--robots", "ioc,ppbr", "--true-goals",
-            "T", "--workers", "1", "--json"]
+    argv = ["sweep", "--physical", "--goals", "O-flat,T-flat,L-flat", "--true-goals", "O-flat",
+            "--priors", "0.2", "--robots", "ioc,ppbr", "--workers", "1", "--json",
+            "--out", str(tmp_path / "sweep")]
     assert main(argv) == 1
     captured = capsys.readouterr()
     result = json.loads(captured.out)
-    assert result["faults"] == {"GraspLost": 2}
+    assert result["faults"] == {"UnreachableTarget": 2}
     assert result["agreement"] == {"compared": 0, "agree": 0}
     assert [row["faults"] for row in result["rows"]] == [1, 1]
     assert "every one of the 2 physical episodes faulted" in captured.err

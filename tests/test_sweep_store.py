@@ -75,7 +75,7 @@ def test_symbolic_out_streams_one_line_per_episode_and_summarize_rebuilds(
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+        (["--seed", "-1"], "--seed must be an integer >= 0, got -1"),
         (["--out", "FILE"], "is a file, not a folder"),
         (["--out", "FILE/sub"], "is not a writable folder"),
         (["--resume", "NOWHERE"], "nothing to resume"),
