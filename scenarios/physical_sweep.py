@@ -53,6 +53,7 @@ class EpisodeOutcome:
     perceived_matches_intended: bool
     wall_s: float
     sim_s: float
+    abstentions: int = 0
 
 
 def world_seed(seed: tuple[int, ...]) -> int:
@@ -67,6 +68,7 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
     from scenarios.scenario import Scenario
     from scenarios.symbolic import prior_for
     from scenarios.symbolic import run_episode as run_symbolic
+    from sim.motor_noise import MotorNoise
 
     model = dict(job.model)
     robot_options = dict(job.robot_options)
@@ -85,6 +87,8 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
         anchor=None,
         seed=world_seed(job.policy_seed),
         robot_options=robot_options,
+        gripper=job.gripper,
+        human_motor=MotorNoise(position_mm=job.human_noise[0], yaw_deg=job.human_noise[1]),
     )
     for path in (job.rrd_path, job.video_path):
         if path is not None:
@@ -111,6 +115,7 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
         perceived_matches_intended=result.perceived_matches_intended,
         wall_s=result.wall_seconds,
         sim_s=result.sim_seconds,
+        abstentions=result.abstentions,
     )
 
 
@@ -158,9 +163,14 @@ def format_table(result: dict[str, Any]) -> str:
         f"{'goals':<{wide}}{'true':<{true}}{'prior':>6}  {'human':<7}{'robot':<11}"
         f"{'phys':>6}{'symb':>6}{'done':>6}{'fault':>6}{'agree':>7}",
     ]
+    noisy = any(any(row.get("human_noise", (0, 0))) for row in result["rows"])
+    if noisy:
+        lines[1] = f"{'σ mm/deg':<10}" + lines[1]
     for row in result["rows"]:
+        level = row.get("human_noise", (0.0, 0.0))
         lines.append(
-            f"{','.join(row['goals']):<{wide}}{row['true_goal']:<{true}}{row['prior']:>6.2f}  "
+            (f"{f'{level[0]:g}/{level[1]:g}':<10}" if noisy else "")
+            + f"{','.join(row['goals']):<{wide}}{row['true_goal']:<{true}}{row['prior']:>6.2f}  "
             f"{row['human']:<7}{row['robot']:<11}{_rate(row['success_rate']):>6}"
             f"{_rate(row['symbolic_success_rate']):>6}{row['completed']:>6}{row['faults']:>6}"
             f"{row['agree']:>4}/{row['completed']:<2}"
@@ -176,6 +186,10 @@ def format_table(result: dict[str, Any]) -> str:
             lines.append(f"  cell {detail['cell']} #{detail['k']}: {detail['error']}")
     else:
         lines.append("faults: none")
+    if len(result.get("noise", [])) > len({r["robot"] for r in result["noise"]}):
+        from scenarios.sweeps.noise import format_noise
+
+        lines.append(format_noise(result["noise"]))
     wall = result.get("wall_seconds")
     lines.append(
         f"{result['episodes']} episodes, {result['sim_seconds']:.0f} s simulated"

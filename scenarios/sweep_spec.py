@@ -11,7 +11,7 @@ from ppbr.blocks import BlocksError, goal_set
 from ppbr.blocks.library import parse_state
 from ppbr.errors import PPBRError
 from ppbr.policies import HUMANS, ROBOTS
-from scenarios.commands.parsing import CliError, parse_beta, parse_gamma, split_names
+from scenarios.commands.parsing import CliError, parse_beta, parse_gamma, shown, split_names
 
 DEFAULT_PRIORS = (
     "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
@@ -38,6 +38,10 @@ class SweepSpec:
     start: tuple
     model: dict[str, Any]  # both players: beta_h, beta_r, convention, gamma
     robot_options: dict[str, Any] = field(default_factory=dict)  # the robot alone: prefer
+    human_noise: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    """Physical sweeps: the hand's motor noise levels, (position σ mm, yaw σ degrees) each."""
+    gripper: str = "jaws"
+    """Physical sweeps: the robot's end effector."""
 
 
 def parse_spec(args: argparse.Namespace) -> SweepSpec:
@@ -97,6 +101,10 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
     }
     text = args.robot_prefer
     prefer = tuple(split_names(text, "--robot-prefer")) if text.strip() else ()
+    noise = parse_noise_levels(getattr(args, "human_noise", None) or "0")
+    gripper = getattr(args, "gripper", None) or "jaws"
+    if mode == "symbolic" and (noise != ((0.0, 0.0),) or gripper != "jaws"):
+        raise CliError("--human-noise and --gripper are physical: add --physical")
     return SweepSpec(
         sets,
         truths,
@@ -109,7 +117,27 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
         start,
         model,
         {"prefer": prefer},
+        noise,
+        gripper,
     )
+
+
+def parse_noise_levels(text: str) -> tuple[tuple[float, float], ...]:
+    """`--human-noise 0,1,2,4,8`: position σ (mm) per level, the yaw σ (degrees) the same
+    number; `MM:DEG` gives a level's yaw σ apart (`2:1,4:2`)."""
+    levels = []
+    for item in split_names(text, "--human-noise"):
+        mm, _, deg = item.partition(":")
+        try:
+            level = (float(mm), float(deg) if deg else float(mm))
+        except ValueError:
+            raise CliError(f"--human-noise: {shown(item)} is not MM or MM:DEG") from None
+        if not all(0.0 <= v < math.inf for v in level):
+            raise CliError(f"--human-noise: {shown(item)}: σ must be finite and >= 0")
+        levels.append(level)
+    if len(set(levels)) != len(levels):
+        raise CliError(f"--human-noise: a level is repeated in {shown(text)}")
+    return tuple(levels)
 
 
 def spec_to_json(spec: SweepSpec, mode: str) -> dict[str, Any]:
@@ -127,6 +155,8 @@ def spec_to_json(spec: SweepSpec, mode: str) -> dict[str, Any]:
         "model": {k: _finite(v) for k, v in spec.model.items()},
         "robot_options": {k: list(v) if isinstance(v, tuple) else v
                           for k, v in spec.robot_options.items()},
+        "human_noise": [list(level) for level in spec.human_noise],
+        "gripper": spec.gripper,
     }
 
 
@@ -144,6 +174,8 @@ def spec_from_json(data: dict[str, Any], workers: int = 1) -> SweepSpec:
         tuple(tuple(c) for c in data["start"]),
         {k: float(v) if v in ("inf", "-inf") else v for k, v in data["model"].items()},
         {k: tuple(v) if isinstance(v, list) else v for k, v in data["robot_options"].items()},
+        tuple((float(a), float(b)) for a, b in data.get("human_noise", [[0.0, 0.0]])),
+        data.get("gripper", "jaws"),
     )
 
 

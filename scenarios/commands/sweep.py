@@ -74,6 +74,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--beta-r", default="1", help="β^R inside the models (1)")
     parser.add_argument("--convention", default="paper", help="'paper' or 'consistent'")
     parser.add_argument("--gamma", default="1", help="discount γ per round (1)")
+    parser.add_argument(
+        "--human-noise", default=None, metavar="LEVELS",
+        help="physical: the human hand's motor-noise levels, position σ in mm by ',' "
+        "(0,1,2,4,8); a level's yaw σ in degrees is the same number, or MM:DEG. Each level "
+        "plays the whole grid with the same policy seeds; a table, DIR/noise.csv and "
+        "DIR/noise.png compare the levels (default 0)",
+    )
+    parser.add_argument(
+        "--gripper", choices=("jaws", "suction"), default=None,
+        help="physical: the robot's end effector (jaws)",
+    )
     runs = parser.add_argument_group(
         "where results go",
         "With --out DIR every finished episode is appended at once to DIR/episodes.jsonl "

@@ -14,7 +14,7 @@ import socket
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -51,10 +51,16 @@ class EpisodeJob:
     rrd_path: str | None = None
     video_path: str | None = None
     crash: str | None = None  # the CRASH_ENV test hook: "exit" or "hang"
+    human_noise: tuple[float, float] = (0.0, 0.0)  # position σ mm, yaw σ degrees
+    gripper: str = "jaws"
+    grid_cell: int | None = None
+    """The cell's index in the goal/prior/model grid, shared by its noise levels (None: the
+    cell index): every noise level replays the same policy draws."""
 
     @property
     def policy_seed(self) -> tuple[int, int, int]:
-        return (self.seed, self.cell, self.k)
+        grid = self.cell if self.grid_cell is None else self.grid_cell
+        return (self.seed, grid, self.k)
 
     def key(self) -> dict[str, Any]:
         """Everything that names this episode (strict JSON): its line's `key`."""
@@ -68,6 +74,8 @@ class EpisodeJob:
             "model": {k: finite(v) for k, v in self.model},
             "robot_options": {k: _plain(v) for k, v in self.robot_options},
             "start": [list(c) for c in self.start],
+            "human_noise": list(self.human_noise),
+            "gripper": self.gripper,
             "seed": self.seed,
             "cell": self.cell,
             "k": self.k,
@@ -119,7 +127,17 @@ def jobs_for(
         spec.goal_sets, spec.priors, spec.humans, spec.robots, spec.episodes, spec.seed,
         spec.true_goals, spec.start, spec.model, spec.robot_options,
     )
-    return jobs_of_cells(cell_list, mode, out, record, video)
+    if mode != "physical":
+        return jobs_of_cells(cell_list, mode, out, record, video)
+    jobs: list[EpisodeJob] = []
+    for level, noise in enumerate(spec.human_noise):  # whole grid per level, in order
+        shifted = [replace(c, index=c.index + level * len(cell_list)) for c in cell_list]
+        jobs.extend(
+            replace(job, human_noise=noise, gripper=spec.gripper,
+                    grid_cell=job.cell - level * len(cell_list))
+            for job in jobs_of_cells(shifted, mode, out, record, video)
+        )
+    return jobs
 
 
 def jobs_of_cells(
@@ -248,6 +266,7 @@ def _physical(job: EpisodeJob) -> tuple[dict[str, Any], float]:
             "fault_type": outcome.fault_type,
             "error": outcome.error,
             "perceived_matches_intended": outcome.perceived_matches_intended,
+            "abstentions": outcome.abstentions,
         },
         outcome.sim_s,
     )

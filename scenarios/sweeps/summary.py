@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from scenarios.sweeps.jobs import key_id
+from scenarios.sweeps.noise import noise_rows, plot_noise, write_noise_csv
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,7 @@ def outcomes(records: list[dict[str, Any]]) -> list[Any]:
             fault_type=o["fault_type"], error=o["error"],
             perceived_matches_intended=o["perceived_matches_intended"],
             wall_s=r["timing"]["wall_s"], sim_s=r["timing"]["sim_s"],
+            abstentions=o.get("abstentions", 0),
         )
         for r in records
         for o in (r["outcome"],)
@@ -104,8 +106,11 @@ def physical_result(records: list[dict[str, Any]]) -> dict[str, Any]:
     done = outcomes(records)
     completed = [o for o in done if o.status == "ok"]
     faults = Counter(o.fault_type for o in done if o.fault_type is not None)
+    levels = {r["key"]["cell"]: r["key"].get("human_noise", [0.0, 0.0]) for r in records}
+    rows = [{**row, "human_noise": levels[cell.index]}
+            for row, cell in zip(_rows(cells_of(records), done), cells_of(records), strict=True)]
     return {
-        "rows": _rows(cells_of(records), done),
+        "rows": rows,
         "episodes": len(done),
         "faults": dict(faults.most_common()),
         "fault_details": [
@@ -118,6 +123,7 @@ def physical_result(records: list[dict[str, Any]]) -> dict[str, Any]:
             "agree": sum(o.built_goal == o.symbolic_built_goal for o in completed),
         },
         "retries": sum(r.get("attempts", 1) - 1 for r in records),
+        "noise": noise_rows(records),
         "sim_seconds": sum(o.sim_s for o in done),
         "episode_wall_seconds": sum(o.wall_s for o in done),
     }
@@ -129,7 +135,7 @@ def result_of(mode: str, records: list[dict[str, Any]]) -> dict[str, Any]:
 
 def write_physical_csv(rows: list[dict[str, Any]], path: Path) -> None:
     keys = ["goals", "true_goal", "prior", "human", "robot", "episodes", "completed", "faults",
-            "success_rate", "symbolic_success_rate", "agree", "disagree"]
+            "success_rate", "symbolic_success_rate", "agree", "disagree", "human_noise"]
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(keys)
@@ -195,6 +201,9 @@ def write_outputs(out: Path, mode: str, spec: Any, result: dict[str, Any]) -> li
         write_physical_csv(result["rows"], out / "sweep.csv")
         title = f"physical sweep, {spec.episodes} episode(s) per cell, seed {spec.seed}"
         plot_physical(result, out / "sweep.png", title)
+        if len(result["noise"]) > len({r["robot"] for r in result["noise"]}):  # several levels
+            write_noise_csv(result["noise"], out / "noise.csv")
+            plot_noise(result["noise"], out / "noise.png", f"{title}: by human motor noise")
     else:
         command.write_csv(result["rows"], out / "sweep.csv")
         command.plot(result["rows"], spec, out / "sweep.png")
