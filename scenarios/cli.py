@@ -9,7 +9,7 @@ import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
-from scenarios.commands.parsing import CliError, check_seed, clip
+from scenarios.parsing import CliError, check_seed, clip
 
 PHYSICS_COMMANDS: frozenset[str] = frozenset({"run", "place"})
 """Commands whose numpy warnings stay warnings (see `main`)."""

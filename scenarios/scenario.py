@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ppbr.policies import HUMANS, ROBOTS
-from scenarios.commands.parsing import MAX_FINITE_BETA, cut, shown
+from scenarios.parsing import MAX_FINITE_BETA, cut, shown
 from scenarios.records import MODEL_KEYS
 from sim.layout import GRIPPERS, WORKSPACE
 from sim.motor_noise import MotorNoise

@@ -11,7 +11,7 @@ from ppbr.blocks import BlocksError, goal_set
 from ppbr.blocks.library import parse_state
 from ppbr.errors import PPBRError
 from ppbr.policies import HUMANS, ROBOTS
-from scenarios.commands.parsing import CliError, parse_beta, parse_gamma, shown, split_names
+from scenarios.parsing import CliError, parse_beta, parse_gamma, shown, split_names
 
 DEFAULT_PRIORS = (
     "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"

@@ -7,13 +7,11 @@ episode k of cell c the seed sequence (seed, c, k), so any cell can be rerun alo
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-from ppbr.blocks import Canonical, canonical, goal_set, prior_vector
+from ppbr.blocks import canonical, goal_set, prior_vector
 from scenarios.loop import play
 from scenarios.records import EpisodeResult, EpisodeSetup
 from scenarios.worlds import SymbolicWorld, TurnWorld
@@ -56,102 +54,3 @@ def run_episode(
         start=canonical(start),
     )
     return play(setup, world or SymbolicWorld(), seed=seed, strict=True)
-
-
-@dataclass(frozen=True)
-class SweepCell:
-    """One cell of the cross product: every episode shares these settings."""
-
-    goals: tuple[str, ...]
-    true_goal: str
-    prior: float  # of the first named goal
-    human: str
-    robot: str
-    episodes: int
-    index: int
-    seed: int
-    start: Canonical = ()
-    model: dict[str, Any] = field(default_factory=dict)
-    robot_options: dict[str, Any] = field(default_factory=dict)  # e.g. prefer
-
-
-def cells(
-    goal_sets: Sequence[Sequence[str]],
-    priors: Sequence[float],
-    humans: Sequence[str],
-    robots: Sequence[str],
-    episodes: int,
-    seed: int = 0,
-    true_goals: Sequence[str] | None = None,
-    start: Sequence[Sequence[int]] = (),
-    model: Mapping[str, Any] | None = None,
-    robot_options: Mapping[str, Any] | None = None,
-) -> list[SweepCell]:
-    """The cross product (goal set × true goal × prior × human × robot), in that order;
-    `model` goes to both players, `robot_options` (e.g. prefer) to the robot alone."""
-    found: list[SweepCell] = []
-    for goals in goal_sets:
-        names, _ = goal_set(goals)
-        truths = [g for g in names if true_goals is None or g in true_goals]
-        for truth, p, h, r in itertools.product(truths, priors, humans, robots):
-            found.append(
-                SweepCell(
-                    names,
-                    truth,
-                    float(p),
-                    h,
-                    r,
-                    episodes,
-                    len(found),
-                    seed,
-                    canonical(start),
-                    dict(model or {}),
-                    dict(robot_options or {}),
-                )
-            )
-    return found
-
-
-def run_cell(cell: SweepCell) -> dict[str, Any]:
-    """Success rate of one cell's episodes (and how many episodes had an abstention)."""
-    prior = prior_for(cell.goals, cell.prior)
-    wins = abstain = 0
-    for k in range(cell.episodes):
-        result = run_episode(
-            cell.goals,
-            cell.true_goal,
-            prior,
-            cell.human,
-            cell.robot,
-            seed=(cell.seed, cell.index, k),
-            start=cell.start,
-            robot_options=cell.robot_options,
-            **cell.model,
-        )
-        wins += result.success
-        abstain += result.abstentions > 0
-    return {
-        "goals": list(cell.goals),
-        "true_goal": cell.true_goal,
-        "prior": cell.prior,
-        "human": cell.human,
-        "robot": cell.robot,
-        "episodes": cell.episodes,
-        "success_rate": wins / cell.episodes if cell.episodes else math.nan,
-        "abstained": abstain,
-    }
-
-
-def sweep(cell_list: Sequence[SweepCell], workers: int = 1) -> list[dict[str, Any]]:
-    """Every cell's row, in order; `workers` > 1 runs batches of episodes in worker processes
-    (`scenarios.sweeps`: the engine `ppbr-sim sweep` uses). An episode that raises is counted
-    in its row's `errors` and left out of its success rate."""
-    from scenarios.sweeps import engine
-    from scenarios.sweeps.backends import make_backend
-    from scenarios.sweeps.jobs import jobs_of_cells
-    from scenarios.sweeps.summary import symbolic_result
-
-    lines: list[dict[str, Any]] = []
-    backend = make_backend("pool", workers, "symbolic", None, None, True)
-    engine.run(jobs_of_cells(cell_list, "symbolic"), backend, None, None, lines)
-    return symbolic_result(lines)["rows"]

@@ -24,7 +24,8 @@ from scenarios.envs.config import make_config, max_actions  # noqa: E402
 from scenarios.envs.gym_envs import HumanEnv, RobotEnv  # noqa: E402
 from scenarios.envs.render import draw_cells, image_shape  # noqa: E402
 from scenarios.scenario import ScenarioError  # noqa: E402
-from scenarios.symbolic import cells, prior_for, run_episode  # noqa: E402
+from scenarios.sweeps.cells import cells  # noqa: E402
+from scenarios.symbolic import prior_for, run_episode  # noqa: E402
 
 # Advice PettingZoo's api_test gives that this game declines on purpose: the agents are named
 # `human` and `robot` (not player_0), the empty table is an all-zero occupancy, and the human's

@@ -178,8 +178,8 @@ def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
-    from scenarios import physical_sweep as ps
-    from scenarios.symbolic import cells
+    from scenarios.sweeps import physical as ps
+    from scenarios.sweeps.cells import cells
 
     cell_list = cells([("T", "L")], [0.2], ["h2"], ["ioc"], 3, seed=0, true_goals=["T"])
 
@@ -189,7 +189,7 @@ def test_physical_sweep_counts_faults_apart_and_compares_twins() -> None:
                                  None if fault is None else f"{fault} at step 1 (robot): x",
                                  True, 1.0, 30.0)
 
-    rows = ps._rows(cell_list, [outcome(0, "ok", "L", "L"), outcome(1, "ok", "T", "L"),
+    rows = ps.rows(cell_list, [outcome(0, "ok", "L", "L"), outcome(1, "ok", "T", "L"),
                                 outcome(2, "fault", None, "T")])
     assert rows == [{
         "goals": ["T", "L"], "true_goal": "T", "prior": 0.2, "human": "h2", "robot": "ioc",

@@ -45,7 +45,7 @@ def test_human_motor_table_is_validated_before_any_work() -> None:
 
 def test_human_noise_flag_parses_mm_and_degrees(capsys: pytest.CaptureFixture) -> None:
     from scenarios.cli import main
-    from scenarios.commands.parsing import CliError, parse_noise
+    from scenarios.parsing import CliError, parse_noise
 
     assert parse_noise("2") == (2.0, 2.0) and parse_noise("4,1.5") == (4.0, 1.5)
     for bad in ("", "x", "-1", "1,2,3", "inf", "nan"):

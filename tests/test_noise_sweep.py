@@ -6,9 +6,9 @@ import argparse
 
 import pytest
 
-from scenarios.commands.parsing import CliError
+from scenarios.parsing import CliError
 from scenarios.sweep_spec import parse_noise_levels, parse_spec
-from scenarios.sweeps.jobs import jobs_for
+from scenarios.sweeps.job import jobs_for
 from scenarios.sweeps.noise import noise_rows
 
 

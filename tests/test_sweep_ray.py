@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from scenarios.cli import main
-from scenarios.sweeps.jobs import CRASH_ENV
+from scenarios.sweeps.job import CRASH_ENV
 from scenarios.sweeps.store import read_lines
 
 ray = pytest.importorskip("ray")

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from scenarios.cli import main
-from scenarios.sweeps.jobs import CRASH_ENV
+from scenarios.sweeps.job import CRASH_ENV
 from scenarios.sweeps.store import Store, read_lines
 
 GRID = ["sweep", "--symbolic", "--priors", "0.2,0.6", "--humans", "h2", "--episodes", "3"]

@@ -7,7 +7,9 @@ from dataclasses import replace
 import pytest
 
 from ppbr.blocks import goal, parse_state
-from scenarios.symbolic import cells, prior_for, run_episode, sweep
+from scenarios.sweeps.cells import cells
+from scenarios.sweeps.grid import sweep
+from scenarios.symbolic import prior_for, run_episode
 
 UP = parse_state("up")
 

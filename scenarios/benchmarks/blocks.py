@@ -14,7 +14,8 @@ from collections.abc import Callable
 from ppbr.blocks import clear_caches, goal, v_team
 from ppbr.blocks.group import _canonical
 from scenarios.commands.analyze import all_pairs
-from scenarios.symbolic import cells, sweep
+from scenarios.sweeps.cells import cells
+from scenarios.sweeps.grid import sweep
 
 SWEEP_PRIORS: tuple[float, ...] = (0.1, 0.25, 0.4, 0.6, 0.85)
 SWEEP_EPISODES = 25  # 5 priors × 2 true goals × 2 humans × 2 robots × 25 = 1,000 episodes

@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     except ModuleNotFoundError as exc:
         if exc.name not in ("pettingzoo", "gymnasium"):
             raise
-        from scenarios.commands.parsing import CliError
+        from scenarios.parsing import CliError
 
         raise CliError(f"the envs benchmark needs {exc.name}: pip install -e '.[envs]'") from exc
 

@@ -36,8 +36,8 @@ class BenchmarkError(RuntimeError):
 
 
 def _jobs() -> list[Any]:
-    from scenarios.sweeps.jobs import jobs_of_cells
-    from scenarios.symbolic import cells
+    from scenarios.sweeps.cells import cells
+    from scenarios.sweeps.job import jobs_of_cells
 
     model = {"beta_h": float("inf"), "beta_r": 1.0, "convention": "paper", "gamma": 1.0}
     cell_list = cells([GRID["goals"]], GRID["priors"], GRID["humans"], GRID["robots"],
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     try:
         import ray  # noqa: F401
     except ImportError:
-        from scenarios.commands.parsing import CliError
+        from scenarios.parsing import CliError
 
         raise CliError("bench sweep needs Ray: pip install -e '.[ray]'") from None
     repeat = getattr(args, "repeat", None) or 1

@@ -20,7 +20,8 @@ from ppbr.errors import PPBRError
 from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS
 from ppbr.report import analysis_report
-from scenarios.commands.parsing import (
+from scenarios.commands.posterior import make_game
+from scenarios.parsing import (
     CliError,
     parse_beta,
     parse_gamma,
@@ -28,7 +29,6 @@ from scenarios.commands.parsing import (
     shown,
     split_names,
 )
-from scenarios.commands.posterior import make_game
 
 
 def register(sub: argparse._SubParsersAction) -> None:

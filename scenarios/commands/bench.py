@@ -6,7 +6,7 @@ import argparse
 import importlib
 import json
 
-from scenarios.commands.parsing import CliError
+from scenarios.parsing import CliError
 
 SUITES: dict[str, str] = {
     "core": "Algorithm 1 against solving the oracle values of the same game",

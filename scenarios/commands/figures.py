@@ -16,8 +16,8 @@ import numpy as np
 
 from ppbr.levels import CONVENTIONS, r1_posterior, r3_posterior
 from ppbr.paper_game import paper_game
-from scenarios.commands.parsing import CliError, shown
 from scenarios.journal import check_writable, write_text_atomic
+from scenarios.parsing import CliError, shown
 
 SIDE, T = 0, 0  # the observed action and the goal whose posterior the figures show
 FIG1_BETA_H: tuple[float, ...] = (1.0, 10.0, 100.0, 1e3, 1e4)

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.commands.parsing import check_count, check_seed
+from scenarios.parsing import check_count, check_seed
 
 Cell = tuple[int, int, int]
 FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))

@@ -10,7 +10,7 @@ from ppbr.game import AssistanceGame
 from ppbr.levels import CONVENTIONS, off_model, r1_posterior, r3_policy, r3_posterior
 from ppbr.paper_game import paper_game
 from ppbr.report import beta_json
-from scenarios.commands.parsing import CliError, parse_beta, parse_prior, shown
+from scenarios.parsing import CliError, parse_beta, parse_prior, shown
 
 GAMES: tuple[str, ...] = ("paper",)
 

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from scenarios.commands.parsing import CliError, check_count, check_seed, parse_noise, shown
 from scenarios.journal import (
     JOURNAL_SUFFIX,
     JournalObserver,
@@ -34,6 +33,7 @@ from scenarios.journal import (
     write_json,
 )
 from scenarios.observers import DEFAULT_RECORD_HZ
+from scenarios.parsing import CliError, check_count, check_seed, parse_noise, shown
 
 ROBOT_CHOICES = ("ppbr", "ioc", "oracle", "prior-only")
 MAX_RECORD_HZ = 1000.0

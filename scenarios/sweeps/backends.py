@@ -26,7 +26,8 @@ from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
-from scenarios.sweeps.jobs import EpisodeJob, error_record, execute, execute_batch, warm
+from scenarios.sweeps.job import EpisodeJob
+from scenarios.sweeps.jobs import error_record, execute, execute_batch, warm
 
 Task = tuple[EpisodeJob, ...]
 OnDone = Callable[[list[dict[str, Any]]], None]
@@ -253,7 +254,7 @@ class RayBackend:
                 try:
                     ray.init(address=self.address, logging_level=logging.WARNING)
                 except Exception as exc:  # refused, unreachable, wrong token: one line, exit 2
-                    from scenarios.commands.parsing import CliError
+                    from scenarios.parsing import CliError
 
                     first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
                     raise CliError(f"--address {self.address!r}: cannot join the Ray cluster: "

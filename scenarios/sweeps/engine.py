@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any, TextIO
 
 from scenarios.sweeps.backends import Backend, Task
-from scenarios.sweeps.jobs import EpisodeJob, key_id
+from scenarios.sweeps.job import EpisodeJob, key_id
 from scenarios.sweeps.store import Store
 
 TASKS_PER_WORKER = 8

@@ -17,8 +17,8 @@ import tempfile
 from pathlib import Path
 from typing import IO, Any
 
-from scenarios.commands.parsing import CliError
-from scenarios.sweeps.jobs import key_id
+from scenarios.parsing import CliError
+from scenarios.sweeps.job import key_id
 
 EPISODES = "episodes.jsonl"
 MANIFEST = "sweep.json"

@@ -10,8 +10,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from scenarios.sweeps.jobs import key_id
+from scenarios.sweeps.job import key_id
 from scenarios.sweeps.noise import noise_rows, plot_noise, write_noise_csv
+from scenarios.sweeps.physical import EpisodeOutcome, rows
+from scenarios.sweeps.tables import cross_play, plot, write_csv
 
 
 @dataclass(frozen=True)
@@ -66,8 +68,6 @@ def symbolic_result(records: list[dict[str, Any]]) -> dict[str, Any]:
             "abstained": sum(o.get("abstentions", 0) > 0 for o in ok),
             "errors": len(mine) - len(ok),
         })
-    from scenarios.commands.sweep import cross_play
-
     errors = Counter(o["outcome"]["fault_type"] for o in records
                      if o["outcome"]["status"] == "error")
     return {
@@ -80,8 +80,7 @@ def symbolic_result(records: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def outcomes(records: list[dict[str, Any]]) -> list[Any]:
-    """The lines as `physical_sweep.EpisodeOutcome`s."""
-    from scenarios.physical_sweep import EpisodeOutcome
+    """The lines as `sweeps.physical.EpisodeOutcome`s."""
 
     return [
         EpisodeOutcome(
@@ -100,17 +99,16 @@ def outcomes(records: list[dict[str, Any]]) -> list[Any]:
 
 def physical_result(records: list[dict[str, Any]]) -> dict[str, Any]:
     """Physical beside symbolic success per cell, faults by type, agreement with the twins."""
-    from scenarios.physical_sweep import _rows
-
     records = unique(records)
     done = outcomes(records)
     completed = [o for o in done if o.status == "ok"]
     faults = Counter(o.fault_type for o in done if o.fault_type is not None)
     levels = {r["key"]["cell"]: r["key"].get("human_noise", [0.0, 0.0]) for r in records}
-    rows = [{**row, "human_noise": levels[cell.index]}
-            for row, cell in zip(_rows(cells_of(records), done), cells_of(records), strict=True)]
+    cells = cells_of(records)
+    table = [{**row, "human_noise": levels[cell.index]}
+             for row, cell in zip(rows(cells, done), cells, strict=True)]
     return {
-        "rows": rows,
+        "rows": table,
         "episodes": len(done),
         "faults": dict(faults.most_common()),
         "fault_details": [
@@ -195,8 +193,6 @@ def plot_physical(result: dict[str, Any], path: Path, title: str) -> None:
 
 def write_outputs(out: Path, mode: str, spec: Any, result: dict[str, Any]) -> list[str]:
     """DIR/sweep.csv, DIR/sweep.png, DIR/summary.json from `result` (of the lines)."""
-    from scenarios.commands import sweep as command
-
     if mode == "physical":
         write_physical_csv(result["rows"], out / "sweep.csv")
         title = f"physical sweep, {spec.episodes} episode(s) per cell, seed {spec.seed}"
@@ -205,7 +201,7 @@ def write_outputs(out: Path, mode: str, spec: Any, result: dict[str, Any]) -> li
             write_noise_csv(result["noise"], out / "noise.csv")
             plot_noise(result["noise"], out / "noise.png", f"{title}: by human motor noise")
     else:
-        command.write_csv(result["rows"], out / "sweep.csv")
-        command.plot(result["rows"], spec, out / "sweep.png")
+        write_csv(result["rows"], out / "sweep.csv")
+        plot(result["rows"], spec, out / "sweep.png")
     (out / "summary.json").write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
     return [str(out / n) for n in ("episodes.jsonl", "sweep.csv", "sweep.png", "summary.json")]

@@ -1,4 +1,4 @@
-"""`ppbr-sim sweep --physical`: the symbolic sweep's cross product, played in MuJoCo
+"""Physical sweep episodes: one job played in MuJoCo beside its symbolic twin, and the rows
 (dispatch, streaming and resume: `scenarios.sweeps`; this module plays one job and tabulates).
 
 Each episode k of cell c draws its policies from the seed sequence (seed, c, k), exactly as the
@@ -17,11 +17,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from scenarios.sweeps.jobs import EpisodeJob
+from scenarios.sweeps.job import EpisodeJob
 
 
 class Cell(Protocol):
-    """What the rows read of a cell (`symbolic.SweepCell` or a cell named by its lines)."""
+    """What the rows read of a cell (`sweeps.cells.SweepCell` or a cell named by its lines)."""
 
     @property
     def index(self) -> int: ...
@@ -119,7 +119,7 @@ def play(job: EpisodeJob) -> EpisodeOutcome:
     )
 
 
-def _rows(cell_list: Sequence[Cell], outcomes: Sequence[EpisodeOutcome]) -> list[dict[str, Any]]:
+def rows(cell_list: Sequence[Cell], outcomes: Sequence[EpisodeOutcome]) -> list[dict[str, Any]]:
     by_cell: dict[int, list[EpisodeOutcome]] = {}
     for outcome in outcomes:
         by_cell.setdefault(outcome.cell, []).append(outcome)
