@@ -55,6 +55,8 @@ BELIEF_PALETTE: dict[str, tuple[tuple[int, int, int], ...]] = {
 }
 """One colour per goal and level: R3 blues, R1 oranges (goals beyond four cycle)."""
 BELIEF_MARKERS = {"r3": "Circle", "r1": "Square"}
+BELIEF_AXIS = (-0.05, 1.05)
+"""The plot's y range: [0, 1] with a margin, so that curves at 0 and 1 stay off the frame."""
 CHECKPOINT_TIMEOUT_S = 30.0
 """Longest wait for a checkpoint to reach the file (a stuck disk fails the run loudly)."""
 BACKGROUND = (40, 44, 52)
@@ -241,7 +243,7 @@ def default_blueprint(
                 rrb.TimeSeriesView(
                     origin=f"/{BELIEF}",
                     name="beliefs over goals (R1: squares, R3: circles)",
-                    axis_y=rrb.ScalarAxis(range=(0.0, 1.0), zoom_lock=True),
+                    axis_y=rrb.ScalarAxis(range=BELIEF_AXIS, zoom_lock=True),
                     time_ranges=[whole],
                     plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
                 ),
