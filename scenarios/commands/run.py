@@ -1,8 +1,8 @@
 """`ppbr-sim run SCENARIO`: play a scenario in physics, record it, optionally film it.
 
-Writes DIR/<robot>.rrd (Rerun), DIR/<robot>.json and, with --video, DIR/<robot>.mp4; with no
---robot it plays the scenario's `robots` list (corrigibility: IOC and PPBR) and prints them
-side by side.
+Writes DIR/<robot>.rrd (Rerun), DIR/<robot>.json and, with --video, DIR/<robot>.mp4 (and
+DIR/side-by-side.mp4 when several robots play); with no --robot it plays the scenario's
+`robots` list (corrigibility: IOC and PPBR) and prints them side by side.
 """
 
 from __future__ import annotations
