@@ -53,7 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--record-hz", type=float, default=60.0, metavar="HZ",
-        help="body poses per simulated second in the recording (default 60)",
+        help="body poses sampled per simulated second for the recording (default 60; with "
+        "--video at least the video's 30); a body's pose is written only when it moved",
     )
     parser.add_argument("--no-record", action="store_true", help="skip the .rrd recording")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
