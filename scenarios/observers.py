@@ -96,6 +96,7 @@ class RecordingObserver:
         self._placed: dict[tuple[int, int, int], str] = {}  # physical cell -> who placed it
         self._image_every = 1
         self._decision = "none yet"
+        self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
     def notify(self, event: Event) -> None:
         if isinstance(event, EpisodeStarted):
@@ -123,6 +124,7 @@ class RecordingObserver:
             self._decision = f"robot ({belief}) decides **{reply}**: {decision.reason}"
             rec.log_event(f"DECISION: robot belief {belief}; decides {reply}: "
                           f"{decision.reason}", "WARN" if decision.action is None else "INFO")
+            self._log_status()
         elif isinstance(event, PlacementDone):
             self._turn_done(event)
         elif isinstance(event, FaultRaised):
@@ -155,9 +157,14 @@ class RecordingObserver:
             owners = {tuple(c): owners.get(tuple(c), "unknown") for c in event.state}
         outlines = rec.log_symbolic(owners, self._forms)
         label = _turn_text(record.actor, record.action)
-        rec.log_status(_status_text(event.state, owners, self._decision, outlines)
-                       + f"\n\n**Last turn**: {label} ({record.decision})")
+        self._status = (event.state, owners, outlines, f"{label} ({record.decision})")
+        self._log_status()
         rec.checkpoint()
+
+    def _log_status(self) -> None:
+        state, owners, outlines, turn = self._status
+        text = _status_text(state, owners, self._decision, outlines)
+        self._recorder.log_status(text + (f"\n\n**Last turn**: {turn}" if turn else ""))
 
     def _start(self, event: EpisodeStarted) -> None:
         from ppbr.blocks import goal_set
@@ -177,8 +184,8 @@ class RecordingObserver:
             f"scenario {s.name}: robot {ROBOT_LABELS.get(s.robot, s.robot)}, human {s.human}, "
             f"true goal {s.true_goal}, prior {s.prior}, seed {event.seed}")
         rec.log_beliefs(s.prior, s.prior)
-        outlines = rec.log_symbolic({}, self._forms)
-        rec.log_status(_status_text((), {}, self._decision, outlines))
+        self._status = ((), {}, rec.log_symbolic({}, self._forms), "")
+        self._log_status()
         rec.checkpoint(wait=False)  # nothing to lose yet
 
     def close(self) -> None:

@@ -244,8 +244,9 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
               for o, c in recording.OWNER_COLORS.items()}
     placed = [owners[c] for c in colors[-1][:len(result.final_state)]]
     assert sorted(placed) == sorted(st.actor for st in result.steps if st.decision == "place")
-    _, status = _column(chunks, "/status", "TextDocument:text")
-    assert "Last decision" in status[-1][0] and "built" not in status[-1][0]
+    times, status = _column(chunks, "/status", "TextDocument:text")
+    assert len(status) == 1 + len(result.steps) + len(decisions)  # start, turns, decisions
+    assert "side@inline-h2" in status[-1][0] and "Last decision" in status[-1][0]
 
 
 def test_run_refuses_a_bad_record_rate(capsys: pytest.CaptureFixture) -> None:
