@@ -19,6 +19,7 @@ import queue
 import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -55,6 +56,8 @@ BELIEF_PALETTE: dict[str, tuple[tuple[int, int, int], ...]] = {
 }
 """One colour per goal and level: R3 blues, R1 oranges (goals beyond four cycle)."""
 BELIEF_MARKERS = {"r3": "Circle", "r1": "Square"}
+BELIEF_AXIS = (-0.05, 1.05)
+"""The plot's y range: [0, 1] with a margin, so that curves at 0 and 1 stay off the frame."""
 CHECKPOINT_TIMEOUT_S = 30.0
 """Longest wait for a checkpoint to reach the file (a stuck disk fails the run loudly)."""
 BACKGROUND = (40, 44, 52)
@@ -89,7 +92,7 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() or c in "_-" else "_" for c in name)
 
 
-def _xyzw(quat_wxyz: Sequence[float]) -> tuple[float, float, float, float]:
+def _xyzw(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
     w, x, y, z = (float(q) for q in quat_wxyz)
     return (x, y, z, w)
 
@@ -241,7 +244,7 @@ def default_blueprint(
                 rrb.TimeSeriesView(
                     origin=f"/{BELIEF}",
                     name="beliefs over goals (R1: squares, R3: circles)",
-                    axis_y=rrb.ScalarAxis(range=(0.0, 1.0), zoom_lock=True),
+                    axis_y=rrb.ScalarAxis(range=BELIEF_AXIS, zoom_lock=True),
                     time_ranges=[whole],
                     plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
                 ),
@@ -527,7 +530,7 @@ class Recorder:
     def hold_beliefs(self) -> None:
         """(Re)log the last beliefs at the current time, so the plot runs to the end."""
         for entity, p in self._beliefs.items():
-            self._log(entity, lambda p=p: self._rr.Scalars(p))
+            self._log(entity, partial(self._rr.Scalars, p))
 
     def log_symbolic(
         self,

@@ -33,7 +33,8 @@ def _probe(path: Path) -> tuple[tuple[int, int], float, float]:
         meta = next(frames)
     finally:
         frames.close()
-    return tuple(meta["size"]), float(meta["fps"]), float(meta["duration"])  # type: ignore[return-value]
+    width, height = (int(v) for v in meta["size"])
+    return (width, height), float(meta["fps"]), float(meta["duration"])
 
 
 def _label_png(text: str, width: int, path: Path) -> None:
