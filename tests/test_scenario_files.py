@@ -8,8 +8,9 @@ from typing import Any
 
 import pytest
 
-from scenarios import scenario
+from scenarios import scenario, scenario_fields
 from scenarios.scenario import Anchor, ScenarioError
+from sim.layout import WORKSPACE
 
 KNOWN = ("T", "L", "S", "O")
 
@@ -90,8 +91,8 @@ def test_random_anchor_is_seeded_and_inside_workspace() -> None:
     a3 = _load(raw | {"seed": 4}).anchor_pose()
     assert a1 == a2 and a1 != a3
     for a in (a1, a3):
-        assert scenario.WORKSPACE_X[0] <= a.x <= scenario.WORKSPACE_X[1]
-        assert scenario.WORKSPACE_Y[0] <= a.y <= scenario.WORKSPACE_Y[1]
+        assert WORKSPACE.x[0] <= a.x <= WORKSPACE.x[1]
+        assert WORKSPACE.y[0] <= a.y <= WORKSPACE.y[1]
 
 
 def test_overrides_validate_and_renormalise() -> None:
@@ -224,7 +225,7 @@ def test_known_labels_and_scripts_pass() -> None:
     s = _library(human="scripted", human_options={"script": ["place", "side"]},
                  robot_options={"prefer": ["up", "side@inline"]})
     assert s.human_options["script"] == ["place", "side"]
-    assert {"place", "up", "side", "side@inline", "up@end-z2"} <= scenario.action_labels(4)
+    assert {"place", "up", "side", "side@inline", "up@end-z2"} <= scenario_fields.action_labels(4)
 
 
 def test_file_errors_name_the_file(tmp_path: Path) -> None:
