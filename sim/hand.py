@@ -141,8 +141,8 @@ class Hand:
 
         With motor noise (`Hand(..., noise=MotorNoise(...), rng=...)`) the release is aimed at
         the target moved by one drawn `ReleaseError` (and dropped from higher when sloppy);
-        the errors reported are from the intended target, and a noisy placement is never a
-        `PlacementFailed` for the noise it was asked for: perception judges it.
+        the errors reported are from the intended target, and a noisy placement never raises
+        `PlacementFailed`: perception judges it.
         """
         target_pos = np.asarray(target_pos, dtype=float)
         miss = self._draw()
@@ -346,8 +346,11 @@ class Hand:
             aimed_yaw=aimed_yaw,
             sloppy=miss.sloppy,
         )
+        # A noisy release is the human's own miss: whatever physics makes of it (a cube aimed
+        # 26 mm off a column's top falls off it: sigma 8 mm, 1 of 200 in sim.noise_study),
+        # perception judges it. Only a noiseless placement that misses is the hand's failure.
         from_aim = float(np.linalg.norm(pos - aimed_pos))
-        if from_aim > self.config.max_error and not miss.sloppy:
+        if from_aim > self.config.max_error and miss is NO_ERROR:
             raise PlacementFailed(
                 f"{block_id} came to rest {from_aim * 1000:.1f} mm from where it was aimed "
                 f"{aimed_pos} (target {target_pos})"
