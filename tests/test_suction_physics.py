@@ -16,6 +16,7 @@ from planner.pick_place import PickPlace, PlaceSettings
 from planner.reach import placeable
 from ppbr.blocks import canonical, enumerate_structures
 from scenarios.commands.place import build_order
+from sim.angles import yaw_quat
 from sim.layout import WORKSPACE
 from sim.perception import LatticeFrame, perceive
 from sim.targets import robot_target
@@ -145,3 +146,44 @@ def test_a_cube_too_heavy_for_the_cup_is_suction_lost(world: World) -> None:
 def test_planner_and_world_grippers_must_match(world: World) -> None:
     with pytest.raises(ValueError):
         PickPlace(gripper="jaws").place_block(world, "cube_r0", np.array([0.5, 0, 0.025]), 0.0)
+
+
+def _intruding_corner(world: World) -> tuple[LatticeFrame, np.ndarray]:
+    """Human blocks at (1, 0, 0) and (0, 1, 0) of a lattice, each 3 mm into the corner cell
+    (1, 1, 0), as a noisy human leaves them; returns the perceived frame's corner target."""
+    world.reset(21)
+    frame = LatticeFrame.on_table(0.5, 0.0, math.radians(20.0))
+    c, s = math.cos(frame.yaw), math.sin(frame.yaw)
+    x_axis, y_axis = np.array([c, s, 0.0]), np.array([-s, c, 0.0])
+    for block, cell, push in (("cube_h0", (0, 0, 0), np.zeros(3)),
+                              ("cube_h1", (1, 0, 0), 0.003 * y_axis),
+                              ("cube_h2", (0, 1, 0), 0.003 * x_axis)):
+        pos, yaw = frame.cell_to_world(cell)
+        world.set_block_pose(block, pos + push, yaw_quat(yaw))
+    world.settle(1.0)
+    return frame, frame.cell_to_world((1, 1, 0))[0]
+
+
+def test_robot_target_keeps_clear_of_intruding_human_blocks(
+    world: World, planner: PickPlace
+) -> None:
+    frame, _ = _intruding_corner(world)
+    seen = perceive(world, near=np.asarray(frame.origin))
+    assert seen.faults == {} and seen.frame is not None
+    cell = seen.frame.world_to_cell(frame.cell_to_world((1, 1, 0))[0])[0]
+    target = robot_target(seen, cell)
+    assert np.linalg.norm(target.shift) > 3e-3 and not target.clamped
+    result = planner.place_block(world, world.next_block("robot"), target.pos, target.yaw)
+    assert result.others_moved < 1e-4, result
+    assert perceive(world, near=np.asarray(frame.origin)).faults == {}
+
+
+def test_the_bare_lattice_point_shoves_them(world: World, planner: PickPlace) -> None:
+    # The same corner at its lattice point: the cube comes down 3 mm into both neighbours.
+    _, lattice = _intruding_corner(world)
+    try:
+        result = planner.place_block(world, world.next_block("robot"), lattice, math.radians(20.0))
+        moved = result.others_moved
+    except GraspLost:
+        moved = math.inf  # knocked off the cup by a neighbour on the way down
+    assert moved > 1e-3
