@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Literal, get_args
 
 import mujoco
-import numpy as np
 
 from sim.errors import SceneError
 
@@ -129,8 +128,3 @@ def gripper_of(model: mujoco.MjModel) -> Gripper:
     if "gripper" in names:
         return "jaws"
     raise SceneError("the model carries no known end effector")
-
-
-def home_qpos(model: mujoco.MjModel) -> np.ndarray:
-    """The composed model's keyframe `home` (qpos), for checks."""
-    return model.key_qpos[model.key(HOME_KEY).id].copy()
