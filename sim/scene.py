@@ -16,7 +16,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from sim.errors import SceneError
 from sim.layout import GRIPPERS, Gripper
@@ -127,8 +126,3 @@ def gripper_of(model: mujoco.MjModel) -> Gripper:
     if "gripper" in names:
         return "jaws"
     raise SceneError("the model carries no known end effector")
-
-
-def home_qpos(model: mujoco.MjModel) -> np.ndarray:
-    """The composed model's keyframe `home` (qpos), for checks."""
-    return model.key_qpos[model.key(HOME_KEY).id].copy()
