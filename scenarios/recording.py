@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import queue
 import threading
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from types import TracebackType
@@ -26,285 +25,32 @@ from typing import Any
 
 import numpy as np
 
-WORLD = "world"
-BODIES = f"{WORLD}/bodies"
-SYMBOLIC = "symbolic"
-BELIEF = "belief"
-LOG = "log"
-CAMERA = "camera"
-STATUS = "status"
-TIMELINE = "sim_time"
-
-POSE_TOL_M = 1e-4
-"""Grid of positions: a body's pose is rewritten when it changes cell (0.1 mm: invisible)."""
-QUAT_TOL = 5e-5
-"""... and of quaternion components (about 0.01°)."""
-
-OWNER_COLORS: dict[str, tuple[int, int, int]] = {
-    "human": (235, 125, 35),
-    "robot": (45, 115, 225),
-    "unknown": (150, 150, 150),
-}
-"""Symbolic cells by who placed them (the scene's own supply colours, orange and blue)."""
-TRUE_GOAL_COLOR = (60, 200, 90)
-OTHER_GOAL_COLOR = (200, 200, 200)
-GOAL_PANEL_GAP = 2
-"""Empty cells between two goals' panels in the symbolic view."""
-BELIEF_PALETTE: dict[str, tuple[tuple[int, int, int], ...]] = {
-    "r3": ((25, 85, 200), (120, 185, 255), (0, 160, 170), (150, 120, 255)),
-    "r1": ((205, 75, 0), (255, 185, 60), (190, 30, 90), (140, 100, 40)),
-}
-"""One colour per goal and level: R3 blues, R1 oranges (goals beyond four cycle)."""
-BELIEF_MARKERS = {"r3": "Circle", "r1": "Square"}
-BELIEF_AXIS = (-0.05, 1.05)
-"""The plot's y range: [0, 1] with a margin, so that curves at 0 and 1 stay off the frame."""
-CHECKPOINT_TIMEOUT_S = 30.0
-"""Longest wait for a checkpoint to reach the file (a stuck disk fails the run loudly)."""
-BACKGROUND = (40, 44, 52)
-"""The 3D views' background: dark, so that a light floor or table stands out."""
-FLOOR_HALF_M = 1.2
-"""Half extent drawn for an infinite plane (m)."""
-
-# mjtGeom values (stable across MuJoCo 3.x/4.x).
-_PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
-
-
-@dataclass(frozen=True)
-class GeomShape:
-    """One visible geom: its entity, body, local pose and a Rerun archetype to draw it."""
-
-    entity: str
-    body: int
-    pos: tuple[float, float, float]
-    quat_xyzw: tuple[float, float, float, float]
-    archetype: Any
-
-
-def _name(model: Any, kind: str, index: int) -> str:
-    import mujoco
-
-    obj = {"body": mujoco.mjtObj.mjOBJ_BODY, "geom": mujoco.mjtObj.mjOBJ_GEOM}[kind]
-    name = mujoco.mj_id2name(model, obj, index)
-    return _safe(name) if name else f"{kind}{index}"
-
-
-def _safe(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "_-" else "_" for c in name)
-
-
-def _xyzw(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
-    w, x, y, z = (float(q) for q in quat_wxyz)
-    return (x, y, z, w)
-
-
-def _texture_mean(model: Any, mat: int) -> np.ndarray | None:
-    """Mean RGB (0..1) of a material's texture, or None if it has none."""
-    texid = np.asarray(model.mat_texid[mat]).reshape(-1)
-    textures = [int(t) for t in texid if int(t) >= 0]
-    if not textures:
-        return None
-    tex = textures[0]
-    adr, channels = int(model.tex_adr[tex]), int(model.tex_nchannel[tex])
-    size = int(model.tex_width[tex]) * int(model.tex_height[tex]) * channels
-    pixels = np.asarray(model.tex_data[adr : adr + size], dtype=float).reshape(-1, channels)
-    return pixels[:, :3].mean(axis=0) / 255.0 if channels >= 3 else None
-
-
-def _rgba(model: Any, geom: int) -> np.ndarray:
-    """A geom's colour; a textured material counts with its texture's mean colour."""
-    mat = int(model.geom_matid[geom])
-    rgba = np.array(model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom], dtype=float)
-    if mat >= 0:
-        mean = _texture_mean(model, mat)
-        if mean is not None:
-            rgba[:3] *= mean
-    return np.clip(rgba * 255.0, 0, 255).astype(np.uint8)
-
-
-def _mesh(vertices: np.ndarray, faces: np.ndarray, color: np.ndarray) -> Any:
-    import rerun as rr
-    import trimesh
-
-    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
-    return rr.Mesh3D(
-        vertex_positions=np.asarray(mesh.vertices, dtype=np.float32),
-        triangle_indices=np.asarray(mesh.faces, dtype=np.uint32),
-        vertex_normals=np.asarray(mesh.vertex_normals, dtype=np.float32),
-        albedo_factor=color,
-    )
-
-
-def _archetype(model: Any, geom: int) -> Any | None:
-    """A Rerun archetype for a geom in its own frame, or None for unsupported types."""
-    import rerun as rr
-    import trimesh
-
-    kind = int(model.geom_type[geom])
-    size = np.asarray(model.geom_size[geom], dtype=float)
-    color = _rgba(model, geom)
-    if kind == _BOX:
-        return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
-    if kind == _SPHERE:
-        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
-    if kind == _ELLIPSOID:
-        return rr.Ellipsoids3D(half_sizes=[size], colors=[color], fill_mode="solid")
-    if kind == _CAPSULE:
-        return rr.Capsules3D(
-            lengths=[2 * size[1]],
-            radii=[size[0]],
-            translations=[[0.0, 0.0, -size[1]]],
-            colors=[color],
-            fill_mode="solid",
-        )
-    if kind == _CYLINDER:
-        cyl = trimesh.creation.cylinder(radius=size[0], height=2 * size[1], sections=24)
-        return _mesh(cyl.vertices, cyl.faces, color)
-    if kind == _PLANE:
-        half = [size[0] or FLOOR_HALF_M, size[1] or FLOOR_HALF_M, 0.0005]
-        return rr.Boxes3D(
-            half_sizes=[half], centers=[[0, 0, -0.0005]], colors=[color], fill_mode="solid"
-        )
-    if kind == _MESH:
-        mesh_id = int(model.geom_dataid[geom])
-        v0, nv = int(model.mesh_vertadr[mesh_id]), int(model.mesh_vertnum[mesh_id])
-        f0, nf = int(model.mesh_faceadr[mesh_id]), int(model.mesh_facenum[mesh_id])
-        return _mesh(model.mesh_vert[v0 : v0 + nv], model.mesh_face[f0 : f0 + nf], color)
-    return None
-
-
-def scene_shapes(model: Any, max_group: int = 2) -> list[GeomShape]:
-    """The geoms a default MuJoCo viewer shows (groups 0..max_group, not transparent)."""
-    shapes = []
-    for geom in range(model.ngeom):
-        if int(model.geom_group[geom]) > max_group or _rgba(model, geom)[3] == 0:
-            continue
-        archetype = _archetype(model, geom)
-        if archetype is None:
-            continue
-        body = int(model.geom_bodyid[geom])
-        pos = model.geom_pos[geom]
-        shapes.append(
-            GeomShape(
-                entity=f"{BODIES}/{_name(model, 'body', body)}/{_name(model, 'geom', geom)}",
-                body=body,
-                pos=(float(pos[0]), float(pos[1]), float(pos[2])),
-                quat_xyzw=_xyzw(model.geom_quat[geom]),
-                archetype=archetype,
-            )
-        )
-    return shapes
-
-
-def moving_bodies(model: Any) -> list[int]:
-    """Bodies whose pose can change: not welded to the world, mocap, or below a mocap body."""
-    moving = []
-    for b in range(1, model.nbody):
-        chain = b
-        while chain > 0 and int(model.body_mocapid[chain]) < 0:
-            chain = int(model.body_parentid[chain])
-        if int(model.body_weldid[b]) != 0 or chain > 0:
-            moving.append(b)
-    return moving
-
-
-def belief_color(level: str, index: int) -> tuple[int, int, int]:
-    """The plot colour of goal number `index` for a level ("r1" or "r3")."""
-    palette = BELIEF_PALETTE[level]
-    return palette[index % len(palette)]
-
-
-def default_blueprint(
-    goals: Sequence[str] = (),
-    scene_eye: tuple[Sequence[float], Sequence[float]] | None = None,
-    camera: bool = True,
-) -> Any:
-    """The scene and the beliefs on the left; the symbolic structure, the state and decision,
-    the camera (if `camera`) and the log on the right; `sim_time` selected, the whole episode
-    in the plot."""
-    import rerun.blueprint as rrb
-
-    whole = rrb.VisibleTimeRange(
-        TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
-    )
-    eye = None
-    if scene_eye is not None:
-        eye = rrb.EyeControls3D(position=scene_eye[0], look_target=scene_eye[1], eye_up=(0, 0, 1))
-    n = max(1, len(goals))
-    span = n * 3 + (n - 1) * GOAL_PANEL_GAP  # goal panels are about 3 cells wide
-    symbolic_eye = rrb.EyeControls3D(
-        position=(span / 2, -0.6 * span - 4.0, 0.35 * span + 3.5),
-        look_target=(span / 2, 0.5, 1.2),
-        eye_up=(0, 0, 1),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(origin=f"/{WORLD}", name="scene", background=BACKGROUND,
-                                  eye_controls=eye),
-                rrb.TimeSeriesView(
-                    origin=f"/{BELIEF}",
-                    name="beliefs over goals (R1: squares, R3: circles)",
-                    axis_y=rrb.ScalarAxis(range=BELIEF_AXIS, zoom_lock=True),
-                    time_ranges=[whole],
-                    plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True),
-                ),
-                row_shares=[3, 2],
-            ),
-            rrb.Vertical(
-                rrb.Spatial3DView(origin=f"/{SYMBOLIC}", name="symbolic structure and goals",
-                                  background=BACKGROUND, eye_controls=symbolic_eye,
-                                  line_grid=rrb.LineGrid3D(visible=False)),
-                rrb.TextDocumentView(origin=f"/{STATUS}", name="state and last decision"),
-                rrb.Horizontal(
-                    rrb.Spatial2DView(origin=f"/{CAMERA}", name="camera"),
-                    rrb.TextLogView(origin=f"/{LOG}", name="actions and events"),
-                    column_shares=[1, 2],
-                ) if camera else rrb.TextLogView(origin=f"/{LOG}", name="actions and events"),
-                row_shares=[3, 2, 2],
-            ),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(timeline=TIMELINE, state="expanded", play_state="following"),
-        collapse_panels=True,
-    )
-
-
-@dataclass(frozen=True)
-class GoalOutline:
-    """One goal's cells placed over the structure where they overlap it most."""
-
-    name: str
-    cells: tuple[tuple[int, int, int], ...]
-    overlap: int
-    true: bool
-
-
-def align_goal(
-    structure: Iterable[tuple[int, int, int]], goal: Iterable[tuple[int, int, int]]
-) -> tuple[tuple[tuple[int, int, int], ...], int]:
-    """The goal's cells turned and shifted (lattice SE(2)) to overlap the structure most, and
-    the overlap (ties: the first rotation, the smallest shift)."""
-    from ppbr.blocks.group import rotate
-
-    cells = list(structure)
-    shape = list(goal)
-    if not cells:
-        return tuple(sorted(shape)), 0
-    best: tuple[int, tuple[int, int, int], tuple[tuple[int, int, int], ...]] | None = None
-    for turns in range(4):
-        image = [rotate(q, turns) for q in shape]
-        shifts: dict[tuple[int, int], int] = {}
-        for sx, sy, sz in cells:
-            for qx, qy, qz in image:
-                if sz == qz:
-                    key = (sx - qx, sy - qy)
-                    shifts[key] = shifts.get(key, 0) + 1
-        for (dx, dy), count in sorted(shifts.items()):
-            placed = tuple(sorted((x + dx, y + dy, z) for x, y, z in image))
-            if best is None or count > best[0]:
-                best = (count, (turns, dx, dy), placed)
-    assert best is not None
-    return best[2], best[0]
+from scenarios.recording_scene import (
+    BELIEF,
+    BELIEF_MARKERS,
+    BODIES,
+    CAMERA,
+    CHECKPOINT_TIMEOUT_S,
+    GOAL_PANEL_GAP,
+    LOG,
+    OTHER_GOAL_COLOR,
+    OWNER_COLORS,
+    POSE_TOL_M,
+    QUAT_TOL,
+    STATUS,
+    SYMBOLIC,
+    TIMELINE,
+    TRUE_GOAL_COLOR,
+    WORLD,
+    GoalOutline,
+    align_goal,
+    belief_color,
+    default_blueprint,
+    moving_bodies,
+    name_of,
+    scene_shapes,
+    static_world_pose,
+)
 
 
 class Recorder:
@@ -342,7 +88,7 @@ class Recorder:
         self._bodies = moving_bodies(model)
         n = len(self._bodies)
         self._index = np.asarray(self._bodies, dtype=np.intp)
-        self._entities = [f"{BODIES}/{_name(model, 'body', b)}" for b in self._bodies]
+        self._entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self._bodies]
         self._times = np.empty(flush_every, dtype=np.float64)
         self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float64)
         self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float64)
@@ -392,9 +138,9 @@ class Recorder:
         for body in range(1, self._model.nbody):
             if body in moving:
                 continue
-            pos, quat = _static_world_pose(self._model, body)  # model poses composed upwards
+            pos, quat = static_world_pose(self._model, body)  # model poses composed upwards
             rec.log(
-                f"{BODIES}/{_name(self._model, 'body', body)}",
+                f"{BODIES}/{name_of(self._model, 'body', body)}",
                 rr.Transform3D(translation=pos, quaternion=quat),
                 static=True,
             )
@@ -620,20 +366,3 @@ class Recorder:
         self.close()
 
 
-def _static_world_pose(model: Any, body: int) -> tuple[np.ndarray, tuple[float, ...]]:
-    """World translation and quaternion (x, y, z, w) of a body welded to the world."""
-    import mujoco
-
-    pos, quat = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
-    chain = []
-    while body > 0:
-        chain.append(body)
-        body = int(model.body_parentid[body])
-    for b in reversed(chain):
-        offset = np.zeros(3)
-        mujoco.mju_rotVecQuat(offset, np.asarray(model.body_pos[b], dtype=float), quat)
-        pos = pos + offset
-        composed = np.zeros(4)
-        mujoco.mju_mulQuat(composed, quat, np.asarray(model.body_quat[b], dtype=float))
-        quat = composed
-    return pos, _xyzw(quat)
