@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 from scenarios.cli import main
-from scenarios.fuzz import BASE, toml_text
+from scenarios.fuzz_cases import BASE, toml_text
 
 UNWRITABLE = Path("/sys")
 """A folder no process may create files in, root included (sysfs), on Linux."""
