@@ -9,6 +9,9 @@ import numpy as np
 
 from sim.angles import QUARTER, wrap
 
+OTHER_LAYER = 0.95  # a block this many edges higher or lower sits in another layer (5 % slack)
+FACE_NEIGHBOUR = 1.2  # centres closer than this (edges) are face neighbours, not diagonal
+
 # Geometry of the jaws (assets/arm.xml): a finger reaches 0.052 m from the tool axis when
 # open (0.04 travel + 0.012 finger) and is 0.02 m wide across the squeeze direction.
 FINGER_REACH: float = 0.052
@@ -34,7 +37,7 @@ def free_squeeze_angles(
         blocked = False
         for other in others:
             d = np.asarray(other) - center
-            if abs(d[2]) >= edge * 0.95:
+            if abs(d[2]) >= edge * OTHER_LAYER:
                 continue  # above or below: the jaws sit beside the cube, not under it
             reach = abs(float(d[:2] @ along)) - edge / 2
             width = abs(float(d[:2] @ across)) - edge / 2
@@ -60,7 +63,7 @@ def away_from_neighbours(
     push = np.zeros(3)
     for other in others:
         d = np.asarray(center) - np.asarray(other)
-        if abs(d[2]) < edge / 2 and np.linalg.norm(d[:2]) < 1.2 * edge:
+        if abs(d[2]) < edge / 2 and np.linalg.norm(d[:2]) < FACE_NEIGHBOUR * edge:
             push[:2] += d[:2] / np.linalg.norm(d[:2])
     norm = np.linalg.norm(push)
     return push / norm if norm > 1e-6 else push

@@ -22,6 +22,9 @@ from planner.errors import UnreachableTarget
 from sim.scene import Gripper, compile_spec, compose_spec
 
 MAX_OBSTACLES: int = 16
+JOINT_LIMIT_MARGIN: float = 0.02  # rad kept from each joint limit, so integration stays inside
+COLLISION_DETECTION_M: float = 0.03  # geom pairs closer than this enter the QP's constraints
+SOLVE_DT: float = 0.05  # the QP's step: the velocity it returns is integrated over this (s)
 PARKED: np.ndarray = np.array([0.0, 0.0, -10.0])  # where unused obstacle boxes wait
 HELD_JAW: float = 0.025  # jaw travel when closed on a 5 cm cube
 POSTURE_GAIN: float = 0.1  # fraction of the posture error the null space takes per iteration
@@ -131,12 +134,12 @@ class ArmIk:
         # Only the wrist, hand and jaws come near the structure: checking them alone keeps
         # the QP small.
         self.limits: list[mink.Limit] = [
-            mink.ConfigurationLimit(self.model, min_distance_from_limits=0.02),
+            mink.ConfigurationLimit(self.model, min_distance_from_limits=JOINT_LIMIT_MARGIN),
             mink.CollisionAvoidanceLimit(
                 self.model,
                 geom_pairs=[(wrist, list(self._obstacle_ids))],
                 minimum_distance_from_collisions=clearance,
-                collision_detection_distance=0.03,
+                collision_detection_distance=COLLISION_DETECTION_M,
             ),
         ]
 
@@ -172,7 +175,7 @@ class ArmIk:
         target = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
         self.frame.set_target(target)
         self.configuration.update(np.asarray(q_start, dtype=float))
-        dt = 0.05
+        dt = SOLVE_DT
         error = self.frame.compute_error(self.configuration)
         pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
         last = float(np.linalg.norm(error))

@@ -57,6 +57,13 @@ from sim.world import World
 
 HOME_CLEARANCE: float = 0.2  # tool height before swinging home in joint space (metres)
 HOME_JOINT_SPEED: float = 0.8  # average rad/s of the fastest joint on the way home
+SETTLE_S: float = 2.0  # longest wait for the blocks to rest (they do in well under 1 s)
+RELEASE_S: float = 0.2  # jaws opening (or the cup switching off) before the tool moves away
+PREGRASP_OPEN_S: float = 0.1  # jaws opening to their released width above a cube
+DWELL_S: float = 0.1  # a still moment before checking a contact, so transients have passed
+GRIP_SETTLE_S: float = 0.2  # after closing: the pads' friction contacts reach steady force
+BACK_OFF_M: float = 0.06  # lift after letting go, at least: clear of the cube's top (5 cm)
+MIN_HOME_S: float = 0.5  # shortest swing home: a near-home arm still moves without a jolt
 
 
 class PickPlace:
@@ -125,7 +132,7 @@ class PickPlace:
             return 1
         except (GraspLost, PlacementMissed):
             self._let_go(world, mover)
-            world.settle(max_time=2.0)
+            world.settle(max_time=SETTLE_S)
             _, quat = world.block_pose(block_id)
             if toppled(quat):
                 raise BlockFell(f"{block_id} toppled; cannot grasp it again") from None
@@ -138,7 +145,7 @@ class PickPlace:
             self._let_go(world, mover)
             self._home(world, mover)
         except PlannerError:
-            mover.jaws(mover.index.released, 0.2)  # the caller gets the first error, not this
+            mover.jaws(mover.index.released, RELEASE_S)  # the caller gets the first error, not this
 
     # --- one attempt ----------------------------------------------------------------------
 
@@ -167,8 +174,8 @@ class PickPlace:
         if mover.index.suction:
             mover.jaws(SUCTION_OFF, self.settings.suction_time)
         else:
-            mover.jaws(mover.index.jaw(world.data) + self.settings.open_travel, 0.2)
-        mover.wait(0.1)
+            mover.jaws(mover.index.jaw(world.data) + self.settings.open_travel, RELEASE_S)
+        mover.wait(DWELL_S)
         self._let_go(world, mover)
         self._verify(world, block_id, target_pos, target_yaw)
 
@@ -188,7 +195,7 @@ class PickPlace:
             raise UnreachableTarget(f"{block_id} has neighbours across both axes: no room to grip")
         squeeze = closest(pick_angles, natural_squeeze(cube_pos))
         tool = self._commanded_tool(mover)
-        mover.jaws(idx.released, 0.1)
+        mover.jaws(idx.released, PREGRASP_OPEN_S)
         above_cube = ToolPose(cube_pos + [0, 0, s.pregrasp_height], squeeze)
         tool = self._move(mover, tool, tool.at_height(max(tool.pos[2], travel_z)))
         tool = self._move(mover, tool, above_cube.at_height(max(travel_z, above_cube.pos[2])))
@@ -198,12 +205,12 @@ class PickPlace:
         mover.converge()
         if idx.suction:
             mover.jaws(SUCTION_ON, s.suction_time)
-            mover.wait(0.1)
+            mover.wait(DWELL_S)
             if not cup_touches(world, idx, block_id):
                 raise SuctionLost(f"the cup does not touch {block_id}")
         else:
             mover.jaws(GRIPPER_CLOSED, s.close_time)
-            mover.wait(0.2)
+            mover.wait(GRIP_SETTLE_S)
             if idx.jaw(world.data) < JAW_HOLDING_MIN:
                 raise GraspLost(f"jaws closed on nothing at {block_id}")
         tool = self._move(mover, tool, tool.at_height(travel_z), s.fine_speed * 2)
@@ -320,9 +327,9 @@ class PickPlace:
         if mover.index.suction:
             mover.jaws(SUCTION_OFF, self.settings.suction_time)
         else:
-            mover.jaws(GRIPPER_OPEN, 0.2)
+            mover.jaws(GRIPPER_OPEN, RELEASE_S)
         tool = self._tool_now(world, mover.index)
-        up = max(tool.pos[2] + 0.06, self._travel_height(world, None, tool.pos))
+        up = max(tool.pos[2] + BACK_OFF_M, self._travel_height(world, None, tool.pos))
         lift_speed = 2 * self.settings.fine_speed
         self._move(mover, self._commanded_tool(mover), tool.at_height(up), lift_speed)
 
@@ -336,13 +343,13 @@ class PickPlace:
         clear = max(tool.pos[2], self._travel_height(world, None, tool.pos), HOME_CLEARANCE)
         self._move(mover, tool, tool.at_height(clear))
         start = mover.q_target
-        duration = max(0.5, float(np.max(np.abs(HOME_Q - start))) / HOME_JOINT_SPEED)
+        duration = max(MIN_HOME_S, float(np.max(np.abs(HOME_Q - start))) / HOME_JOINT_SPEED)
         mover.follow(JointPath(np.array([start, HOME_Q]), duration))
         mover.converge()
 
     def _verify(self, world: World, block_id: str, target_pos: np.ndarray, target_yaw: float
                 ) -> None:
-        world.settle(max_time=2.0)
+        world.settle(max_time=SETTLE_S)
         pos, quat = world.block_pose(block_id)
         if toppled(quat):
             raise BlockFell(f"{block_id} toppled ({upright(quat)[0]:.0f} deg tilt)")
