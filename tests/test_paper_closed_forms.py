@@ -17,6 +17,7 @@ math.exp from these formulas, never by ppbr.levels.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -173,3 +174,81 @@ def test_off_model_at_r3_is_read_from_q_h2_not_q_h0(beta_h: float, convention: s
     report = analysis_report(game, beta_h=beta_h, convention=convention)
     assert report["off_model"] == {"x": False, "y": True, "z": False}
     assert report["off_model_r1"] == {"x": False, "y": False, "z": True}
+
+
+REPORT_ALL_KEYS = {
+    "goals", "actions", "robot_actions", "prior", "beta_h", "beta_r", "convention",
+    "oracle_value", "h0_optimal", "ioc_ceiling", "r1_posterior", "h2_values", "h2_optimal",
+    "leverage", "action_separable", "algorithm1", "r3_posterior", "r3_policy", "off_model",
+    "off_model_r1",
+}  # fmt: skip
+
+
+def test_analysis_report_keys_defaults_and_plain_entries() -> None:
+    report = analysis_report(paper_game(0.2))
+    assert set(report) == REPORT_ALL_KEYS
+    assert report["beta_r"] == 1.0 and report["beta_h"] == "inf"
+    assert report["convention"] == "paper"
+    assert report["goals"] == ["T", "L"] and report["actions"] == ["side", "up"]
+    assert report["robot_actions"] == {"side": ["side", "up"], "up": ["side", "up"]}
+    assert report["prior"] == {"T": 0.2, "L": 0.8}
+    assert report["oracle_value"] == {"T": 2.0, "L": 2.0}  # max of R_T and of R_L
+    finite = analysis_report(paper_game(0.2), beta_r=0.5, beta_h=3.0)
+    assert finite["beta_h"] == 3.0 and finite["beta_r"] == 0.5
+    json.dumps(finite, allow_nan=False)
+
+
+@pytest.mark.parametrize("convention", ["paper", "consistent"])
+def test_analysis_report_r3_policy_follows_the_convention(convention: str) -> None:
+    # At b = 0.375, β^H = 0.5, β^R = 2 the conventions put b^R3+(T | side) on either side of
+    # 1/2: R3 then follows `side` with T's block (value 2b vs 2(1 − b)) or L's.
+    b, beta_h, beta_r = 0.375, 0.5, 2.0
+    side, _ = r3(b, beta_h, beta_r, convention)
+    paper_side, _ = r3(b, beta_h, beta_r, "paper")
+    consistent_side, _ = r3(b, beta_h, beta_r, "consistent")
+    assert paper_side > 0.5 > consistent_side
+    report = analysis_report(paper_game(b), beta_r=beta_r, beta_h=beta_h, convention=convention)
+    policy = report["r3_policy"]
+    assert isinstance(policy, dict)
+    want = {"side": 1.0, "up": 0.0} if side > 0.5 else {"side": 0.0, "up": 1.0}
+    assert policy["side"] == want
+    assert policy["up"] == {"side": 1.0, "up": 0.0}  # after `up`, side is worth 2 more
+
+
+def finite_off_model_game() -> AssistanceGame:
+    """x is H2-optimal for a only if R1 reads it: Q^O(x, p) = (1, 0), Q^O(x, q) = (0, 1) and
+    y is worth 0.6 under both goals whatever the robot does. At β^H = inf, R1 after x is sure
+    of a and plays p (β^R = 10): Q^H2(x; a) ≈ 1 > 0.6. At β^H = 0.01 ("consistent") R1 keeps
+    the prior after x, plays p and q half-half: Q^H2(x; a) ≈ 0.5 < 0.6, x is optimal for no goal.
+    """
+    return AssistanceGame(
+        goals=("a", "b"),
+        human_actions=("x", "y"),
+        robot_actions=(("p", "q"), ("p", "q")),
+        q_team=[[[1.0, 0.0], [0.6, 0.6]], [[0.0, 1.0], [0.6, 0.6]]],
+        q_h0=[[1.0, 0.0], [0.0, 1.0]],
+        prior=[0.5, 0.5],
+    )
+
+
+def test_off_model_at_r3_is_at_the_beta_h_asked() -> None:
+    game = finite_off_model_game()
+    assert off_model(game, "r3", 10.0, "consistent", math.inf).tolist() == [False, False]
+    assert off_model(game, "r3", 10.0, "consistent", 0.01).tolist() == [True, False]
+    assert off_model(game, "r3", 10.0, "paper", 0.01).tolist() == [False, False]
+    report = analysis_report(game, beta_r=10.0, beta_h=0.01, convention="consistent")
+    assert report["off_model"] == {"x": True, "y": False}
+    assert report["off_model_r1"] == {"x": False, "y": False}
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        ({"beta_r": -1.0}, "^beta_r must"),
+        ({"beta_h": math.nan}, "^beta_h must"),
+        ({"convention": "x"}, "'x'"),
+    ],
+)
+def test_analysis_report_errors_name_the_bad_option(options: dict[str, object], named: str) -> None:
+    with pytest.raises(ValueError, match=named):
+        analysis_report(paper_game(0.2), **options)  # type: ignore[arg-type]
