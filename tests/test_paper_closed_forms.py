@@ -19,13 +19,23 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
 from ppbr.analysis import advantage
+from ppbr.errors import BetaError
 from ppbr.game import AssistanceGame
-from ppbr.levels import h0_policy, h2_policy, h2_values, off_model, r1_posterior, r3_posterior
+from ppbr.levels import (
+    h0_policy,
+    h2_policy,
+    h2_values,
+    off_model,
+    r1_posterior,
+    r3_policy,
+    r3_posterior,
+)
 from ppbr.paper_game import paper_game
 from ppbr.report import analysis_report
 
@@ -252,3 +262,34 @@ def test_off_model_at_r3_is_at_the_beta_h_asked() -> None:
 def test_analysis_report_errors_name_the_bad_option(options: dict[str, object], named: str) -> None:
     with pytest.raises(ValueError, match=named):
         analysis_report(paper_game(0.2), **options)  # type: ignore[arg-type]
+
+
+def test_off_model_at_r3_defaults_to_beta_r_one() -> None:
+    # As finite_off_model_game but y is worth 0.8: after x, R1 (sure of a) plays p with
+    # probability σ(β^R), so Q^H2(x; a) = 0.731 < 0.8 at β^R = 1 (x off-model) and 0.881 at 2.
+    game = AssistanceGame(
+        goals=("a", "b"),
+        human_actions=("x", "y"),
+        robot_actions=(("p", "q"), ("p", "q")),
+        q_team=[[[1.0, 0.0], [0.8, 0.8]], [[0.0, 1.0], [0.8, 0.8]]],
+        q_h0=[[1.0, 0.0], [0.0, 1.0]],
+        prior=[0.5, 0.5],
+    )
+    assert sigma(1.0) < 0.8 < sigma(2.0)
+    assert off_model(game, "r3").tolist() == [True, False]
+    assert off_model(game, "r3", 2.0).tolist() == [False, False]
+
+
+@pytest.mark.parametrize(
+    ("call", "named"),
+    [
+        (lambda g: h0_policy(g, -1.0), "^beta_h must"),
+        (lambda g: r1_posterior(g, math.nan), "^beta_h must"),
+        (lambda g: h2_policy(g, 1.0, -2.0), "^beta_r must"),
+        (lambda g: r3_policy(g, 1.0, 1.0, "paper", -1.0), "^beta_r3 must"),
+        (lambda g: r3_posterior(g, -1.0, 1.0), "^beta_h must"),
+    ],
+)
+def test_level_errors_name_the_beta(call: Callable[[AssistanceGame], object], named: str) -> None:
+    with pytest.raises(BetaError, match=named):
+        call(paper_game(0.2))
