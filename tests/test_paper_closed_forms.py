@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from ppbr.analysis import advantage
+from ppbr.analysis import advantage, human_values, ppbr
 from ppbr.errors import BetaError
 from ppbr.game import AssistanceGame
 from ppbr.levels import (
@@ -293,3 +293,19 @@ def test_off_model_at_r3_defaults_to_beta_r_one() -> None:
 def test_level_errors_name_the_beta(call: Callable[[AssistanceGame], object], named: str) -> None:
     with pytest.raises(BetaError, match=named):
         call(paper_game(0.2))
+
+
+def test_human_values_defaults_and_convention() -> None:
+    game = paper_game(0.2)
+    # Defaults: level 2 at β^H = inf, β^R = 1, the paper convention.
+    assert human_values(game, 2) == pytest.approx(
+        np.array(q_h2(0.2, math.inf, 1.0, "paper")), abs=1e-12
+    )
+    consistent = human_values(game, 2, 1.5, 0.7, "consistent")
+    assert consistent == pytest.approx(np.array(q_h2(0.2, 1.5, 0.7, "consistent")), abs=1e-12)
+    assert human_values(game, 0).tolist() == [[1.0, -1.0], [1.0, 1.0]]
+
+
+def test_algorithm1_reports_the_limiting_q_h2() -> None:
+    result = ppbr(paper_game(0.2), 1.5)
+    assert result.h2_values == pytest.approx(np.array(q_h2(0.2, math.inf, 1.5, "paper")), abs=1e-12)

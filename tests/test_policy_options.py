@@ -10,7 +10,7 @@ import pytest
 
 from ppbr import levels
 from ppbr.blocks import action_by_label, build_game, parse_state
-from ppbr.policies import PolicyError, make_human, make_robot
+from ppbr.policies import ModelParams, PolicyError, make_human, make_robot
 
 UP = parse_state("up")
 ONE = parse_state("one")
@@ -107,3 +107,24 @@ def test_the_belief_is_carried_from_one_round_to_the_next() -> None:
     lik = levels.h2_policy(game, 2.0, 1.0)[:, game.human_index("up")]
     weights = np.array([first.belief[g] for g in goals]) * lik
     assert [second.belief[g] for g in goals] == pytest.approx(weights / weights.sum(), abs=1e-12)
+
+
+def test_model_options_are_normalised_and_unknown_ones_refused() -> None:
+    params = ModelParams(beta_h="inf", beta_r="2", gamma=1)  # type: ignore[arg-type]
+    assert (params.beta_h, params.beta_r, params.gamma) == (math.inf, 2.0, 1.0)
+    assert all(type(v) is float for v in (params.beta_h, params.beta_r, params.gamma))
+    # A string β^R must still drive the robot (Algorithm 1 needs 0 < β^R < inf).
+    robot = make_robot("ppbr", ("T", "L"), [0.2, 0.8], beta_r="1")
+    decision = robot.respond(UP, action_by_label(UP, "side"), np.random.default_rng(0))
+    assert "algorithm 1" in decision.reason
+    with pytest.raises(PolicyError, match="no option"):
+        make_robot("ioc", ("T", "L"), [0.5, 0.5], temperature=3)
+
+
+def test_the_robots_name_their_model_in_the_reason() -> None:
+    side = action_by_label(UP, "side")
+    rng = np.random.default_rng(0)
+    ioc = make_robot("ioc", ("T", "L"), [0.2, 0.8]).respond(UP, side, rng)
+    assert ioc.reason == "R1 update on 'side'"
+    finite = make_robot("ppbr", ("T", "L"), [0.2, 0.8], beta_h=2.0).respond(UP, side, rng)
+    assert finite.reason == "R3 update on 'side'"
