@@ -149,3 +149,36 @@ def test_bayes_keeps_full_precision_at_huge_beta() -> None:
     values = np.array([[0.0, 0.0, 1.0]] * 3)
     posterior = boltzmann_posterior(prior, values, 1e6)
     assert np.allclose(posterior, prior, rtol=0, atol=1e-15)
+
+
+def test_goal_lookup_error_lists_the_goals() -> None:
+    with pytest.raises(LabelError, match=r"^unknown goal 'z'; the game has \['a', 'b'\]$"):
+        make().goal_index("z")
+
+
+def test_argmax_tolerance_is_per_slice() -> None:
+    # The large row must not widen the small row's tolerance (1e-9 · 1e6 = 1e-3 > 1e-4).
+    mask = argmax_mask(np.array([[1e6, 0.0], [1.0, 1.0 - 1e-4]]), axis=1)
+    assert mask.tolist() == [[True, False], [True, False]]
+
+
+def test_bayes_returns_floats_for_an_integer_prior() -> None:
+    posterior = boltzmann_posterior([0, 1], np.array([[1.0, 0.0], [0.0, 1.0]]), 0.0)
+    assert posterior.dtype == np.float64 and posterior.tolist() == [[0.0, 1.0], [0.0, 1.0]]
+
+
+def test_bayes_precision_at_huge_beta_ignores_goals_outside_the_support() -> None:
+    # Action 0 is optimal only for goal 0, which has prior 0: the shift that keeps full
+    # precision at β = 1e6 must come from the goals in the support (log-likelihood ~ -1e6).
+    prior = np.array([0.0, 0.3, 0.7])
+    values = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
+    posterior = boltzmann_posterior(prior, values, 1e6)
+    assert np.allclose(posterior[0], prior, rtol=0, atol=1e-15)
+
+
+def test_least_regret_ties_are_relative_to_the_value_scale() -> None:
+    # Action 1 is optimal for neither goal; its regrets 1 and 1 + 1e-6 tie at value scale 1e4
+    # (tolerance 1e-5), so the limit keeps both goals with their prior weights.
+    values = np.array([[1e4, 1e4 - 1.0], [1e4, 1e4 - 1.0 - 1e-6]])
+    limit = boltzmann_posterior(np.array([0.4, 0.6]), values, math.inf)
+    assert limit[1].tolist() == pytest.approx([0.4, 0.6], abs=1e-15)

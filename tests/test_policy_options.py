@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ppbr import levels
-from ppbr.blocks import action_by_label, build_game, parse_state
+from ppbr.blocks import action_by_label, actions, build_game, parse_state
 from ppbr.policies import ModelParams, PolicyError, make_human, make_robot
 
 UP = parse_state("up")
@@ -128,3 +128,25 @@ def test_the_robots_name_their_model_in_the_reason() -> None:
     assert ioc.reason == "R1 update on 'side'"
     finite = make_robot("ppbr", ("T", "L"), [0.2, 0.8], beta_h=2.0).respond(UP, side, rng)
     assert finite.reason == "R3 update on 'side'"
+
+
+@pytest.mark.parametrize(
+    ("field", "named"), [("beta_h", "^beta_h must"), ("beta_r", "^beta_r must")]
+)
+def test_model_param_errors_name_the_beta(field: str, named: str) -> None:
+    with pytest.raises(ValueError, match=named):
+        ModelParams(**{field: -1.0})
+
+
+def test_the_robot_has_no_move_once_the_human_placed_the_last_block() -> None:
+    # The bar of three plus a block on its middle is T (+1 under T); under L the new block
+    # makes a column of two with a foot beside it (+1 too): Q^O = +1 whatever the belief.
+    bar = parse_state("0,0,0;1,0,0;2,0,0")
+    t_shape = parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    last = next(a for a in actions(bar) if a.successor == t_shape)
+    decision = make_robot("ppbr", ("T", "L"), [0.5, 0.5], abstain_off_model=False).respond(
+        bar, last, np.random.default_rng(0)
+    )
+    assert decision.action is None
+    assert decision.reason.endswith("; goal size reached")
+    assert decision.value == pytest.approx(1.0, abs=1e-12)
