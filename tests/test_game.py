@@ -10,7 +10,7 @@ import pytest
 from ppbr.errors import BetaError, ConventionError, GameError, LabelError
 from ppbr.game import AssistanceGame
 from ppbr.levels import h2_values, r1_posterior
-from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, softmax
+from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, off_model_mask, softmax
 from ppbr.paper_game import paper_game
 
 
@@ -182,3 +182,14 @@ def test_least_regret_ties_are_relative_to_the_value_scale() -> None:
     values = np.array([[1e4, 1e4 - 1.0], [1e4, 1e4 - 1.0 - 1e-6]])
     limit = boltzmann_posterior(np.array([0.4, 0.6]), values, math.inf)
     assert limit[1].tolist() == pytest.approx([0.4, 0.6], abs=1e-15)
+
+
+def test_a_custom_argmax_tolerance_reaches_every_step_of_the_limit() -> None:
+    # With atol = 0.1 (scale 1), 0.99 ties with 1.0: A*(a) = {0, 1}, A*(b) = {0}.
+    prior = np.array([0.5, 0.5])
+    values = np.array([[1.0, 0.99, 0.5], [1.0, 0.0, 0.0]])
+    limit = boltzmann_posterior(prior, values, math.inf, atol=0.1)
+    assert limit[0].tolist() == pytest.approx([0.5 / 2 / (0.5 / 2 + 0.5), 0.5 / (0.5 / 2 + 0.5)])
+    assert limit[1].tolist() == [1.0, 0.0]
+    assert off_model_mask(prior, values, atol=0.1).tolist() == [False, False, True]
+    assert off_model_mask(prior, values).tolist() == [False, True, True]
