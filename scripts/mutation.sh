@@ -6,8 +6,8 @@
 #   scripts/mutation.sh --clean    from scratch (deletes mutants/)
 #   scripts/mutation.sh --score    only print the score of the last run
 #
-# Takes about 45 minutes from scratch on 2 cores (docs/TESTING.md); MUTMUT_CHILDREN sets the
-# number of parallel workers (default: the number of cores).
+# A full run (2782 mutants) takes hours on 2 cores: see docs/TESTING.md for running one module
+# or a sample. MUTMUT_CHILDREN sets the number of parallel workers (default: the cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ "${1:-}" == "--clean" ]]; then
