@@ -10,7 +10,7 @@ import pytest
 from ppbr.errors import BetaError, ConventionError, GameError, LabelError
 from ppbr.game import AssistanceGame
 from ppbr.levels import h2_values, r1_posterior
-from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, softmax
+from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, off_model_mask, softmax
 from ppbr.paper_game import paper_game
 
 
@@ -40,22 +40,36 @@ def test_valid_game_is_frozen_and_read_only() -> None:
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"prior": [0.5, 0.6]}, "sum to 1"),
-        ({"prior": [1.2, -0.2]}, "non-negative"),
-        ({"prior": [0.5]}, "prior has shape"),
-        ({"q_h0": [[1.0, math.nan], [0.0, 1.0]]}, "q_h0 must be finite"),
-        ({"q_team": [[[math.nan, 0.0], [2.0, -math.inf]], [[0, 1], [0.5, -math.inf]]]}, "NaN"),
-        ({"q_team": [[[math.inf, 0.0], [2.0, -math.inf]], [[0, 1], [0.5, -math.inf]]]}, r"\+inf"),
-        ({"q_team": [[[1.0, 0.0], [2.0, 3.0]], [[0.0, 1.0], [0.5, 3.0]]]}, "pads"),
-        ({"q_team": [[[1.0, -math.inf], [2, -math.inf]], [[0, 1], [0.5, -math.inf]]]}, "different"),
-        ({"q_team": np.zeros((2, 2, 3))}, "q_team has shape"),
-        ({"q_h0": np.zeros((2, 3))}, "q_h0 has shape"),
-        ({"goals": ()}, "goals is empty"),
-        ({"goals": ("a", "a")}, "duplicate"),
-        ({"human_actions": ()}, "human_actions is empty"),
-        ({"robot_actions": (("p", "q"), ())}, "is empty"),
-        ({"robot_actions": (("p", "q"),)}, "one label tuple per human action"),
-        ({"q_h0": [["u", "v"], [0, 1]]}, "not a numeric array"),
+        ({"prior": [0.5, 0.6]}, "^prior must sum to 1 within"),
+        ({"prior": [1.2, -0.2]}, "^prior must be non-negative"),
+        ({"prior": [0.5]}, "^prior has shape"),
+        ({"q_h0": [[1.0, math.nan], [0.0, 1.0]]}, "^q_h0 must be finite"),
+        (
+            {"q_team": [[[math.nan, 0.0], [2.0, -math.inf]], [[0, 1], [0.5, -math.inf]]]},
+            "^q_team contains NaN",
+        ),
+        (
+            {"q_team": [[[math.inf, 0.0], [2.0, -math.inf]], [[0, 1], [0.5, -math.inf]]]},
+            r"^q_team contains \+inf",
+        ),
+        (
+            {"q_team": [[[1.0, 0.0], [2.0, 3.0]], [[0.0, 1.0], [0.5, 3.0]]]},
+            "^q_team pads robot actions of human action 'y'",
+        ),
+        (
+            {"q_team": [[[1.0, -math.inf], [2, -math.inf]], [[0, 1], [0.5, -math.inf]]]},
+            "^q_team marks different pairs infeasible",
+        ),
+        ({"q_team": np.zeros((2, 2, 3))}, "^q_team has shape"),
+        ({"q_h0": np.zeros((2, 3))}, "^q_h0 has shape"),
+        ({"goals": ()}, "^goals is empty"),
+        ({"goals": ("a", "a")}, "^goals has duplicate labels"),
+        ({"human_actions": ()}, "^human_actions is empty"),
+        ({"robot_actions": (("p", "q"), ())}, r"^robot_actions\['y'\] is empty"),
+        ({"robot_actions": (("p", "q"),)}, "^robot_actions needs one label tuple per human action"),
+        ({"q_h0": [["u", "v"], [0, 1]]}, "^q_h0 is not a numeric array"),
+        ({"prior": ["u", "v"]}, "^prior is not a numeric array"),
+        ({"q_team": "abc"}, "^q_team is not a numeric array"),
     ],
 )
 def test_invalid_games_raise_game_error(changes: dict[str, object], message: str) -> None:
@@ -135,3 +149,47 @@ def test_bayes_keeps_full_precision_at_huge_beta() -> None:
     values = np.array([[0.0, 0.0, 1.0]] * 3)
     posterior = boltzmann_posterior(prior, values, 1e6)
     assert np.allclose(posterior, prior, rtol=0, atol=1e-15)
+
+
+def test_goal_lookup_error_lists_the_goals() -> None:
+    with pytest.raises(LabelError, match=r"^unknown goal 'z'; the game has \['a', 'b'\]$"):
+        make().goal_index("z")
+
+
+def test_argmax_tolerance_is_per_slice() -> None:
+    # The large row must not widen the small row's tolerance (1e-9 · 1e6 = 1e-3 > 1e-4).
+    mask = argmax_mask(np.array([[1e6, 0.0], [1.0, 1.0 - 1e-4]]), axis=1)
+    assert mask.tolist() == [[True, False], [True, False]]
+
+
+def test_bayes_returns_floats_for_an_integer_prior() -> None:
+    posterior = boltzmann_posterior([0, 1], np.array([[1.0, 0.0], [0.0, 1.0]]), 0.0)
+    assert posterior.dtype == np.float64 and posterior.tolist() == [[0.0, 1.0], [0.0, 1.0]]
+
+
+def test_bayes_precision_at_huge_beta_ignores_goals_outside_the_support() -> None:
+    # Action 0 is optimal only for goal 0, which has prior 0: the shift that keeps full
+    # precision at β = 1e6 must come from the goals in the support (log-likelihood ~ -1e6).
+    prior = np.array([0.0, 0.3, 0.7])
+    values = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
+    posterior = boltzmann_posterior(prior, values, 1e6)
+    assert np.allclose(posterior[0], prior, rtol=0, atol=1e-15)
+
+
+def test_least_regret_ties_are_relative_to_the_value_scale() -> None:
+    # Action 1 is optimal for neither goal; its regrets 1 and 1 + 1e-6 tie at value scale 1e4
+    # (tolerance 1e-5), so the limit keeps both goals with their prior weights.
+    values = np.array([[1e4, 1e4 - 1.0], [1e4, 1e4 - 1.0 - 1e-6]])
+    limit = boltzmann_posterior(np.array([0.4, 0.6]), values, math.inf)
+    assert limit[1].tolist() == pytest.approx([0.4, 0.6], abs=1e-15)
+
+
+def test_a_custom_argmax_tolerance_reaches_every_step_of_the_limit() -> None:
+    # With atol = 0.1 (scale 1), 0.99 ties with 1.0: A*(a) = {0, 1}, A*(b) = {0}.
+    prior = np.array([0.5, 0.5])
+    values = np.array([[1.0, 0.99, 0.5], [1.0, 0.0, 0.0]])
+    limit = boltzmann_posterior(prior, values, math.inf, atol=0.1)
+    assert limit[0].tolist() == pytest.approx([0.5 / 2 / (0.5 / 2 + 0.5), 0.5 / (0.5 / 2 + 0.5)])
+    assert limit[1].tolist() == [1.0, 0.0]
+    assert off_model_mask(prior, values, atol=0.1).tolist() == [False, False, True]
+    assert off_model_mask(prior, values).tolist() == [False, True, True]

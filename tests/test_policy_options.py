@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ppbr import levels
-from ppbr.blocks import action_by_label, build_game, parse_state
-from ppbr.policies import PolicyError, make_human, make_robot
+from ppbr.blocks import action_by_label, actions, build_game, parse_state
+from ppbr.policies import ModelParams, PolicyError, make_human, make_robot
 
 UP = parse_state("up")
 ONE = parse_state("one")
@@ -107,3 +107,46 @@ def test_the_belief_is_carried_from_one_round_to_the_next() -> None:
     lik = levels.h2_policy(game, 2.0, 1.0)[:, game.human_index("up")]
     weights = np.array([first.belief[g] for g in goals]) * lik
     assert [second.belief[g] for g in goals] == pytest.approx(weights / weights.sum(), abs=1e-12)
+
+
+def test_model_options_are_normalised_and_unknown_ones_refused() -> None:
+    params = ModelParams(beta_h="inf", beta_r="2", gamma=1)  # type: ignore[arg-type]
+    assert (params.beta_h, params.beta_r, params.gamma) == (math.inf, 2.0, 1.0)
+    assert all(type(v) is float for v in (params.beta_h, params.beta_r, params.gamma))
+    # A string β^R must still drive the robot (Algorithm 1 needs 0 < β^R < inf).
+    robot = make_robot("ppbr", ("T", "L"), [0.2, 0.8], beta_r="1")
+    decision = robot.respond(UP, action_by_label(UP, "side"), np.random.default_rng(0))
+    assert "algorithm 1" in decision.reason
+    with pytest.raises(PolicyError, match="no option"):
+        make_robot("ioc", ("T", "L"), [0.5, 0.5], temperature=3)
+
+
+def test_the_robots_name_their_model_in_the_reason() -> None:
+    side = action_by_label(UP, "side")
+    rng = np.random.default_rng(0)
+    ioc = make_robot("ioc", ("T", "L"), [0.2, 0.8]).respond(UP, side, rng)
+    assert ioc.reason == "R1 update on 'side'"
+    finite = make_robot("ppbr", ("T", "L"), [0.2, 0.8], beta_h=2.0).respond(UP, side, rng)
+    assert finite.reason == "R3 update on 'side'"
+
+
+@pytest.mark.parametrize(
+    ("field", "named"), [("beta_h", "^beta_h must"), ("beta_r", "^beta_r must")]
+)
+def test_model_param_errors_name_the_beta(field: str, named: str) -> None:
+    with pytest.raises(ValueError, match=named):
+        ModelParams(**{field: -1.0})
+
+
+def test_the_robot_has_no_move_once_the_human_placed_the_last_block() -> None:
+    # The bar of three plus a block on its middle is T (+1 under T); under L the new block
+    # makes a column of two with a foot beside it (+1 too): Q^O = +1 whatever the belief.
+    bar = parse_state("0,0,0;1,0,0;2,0,0")
+    t_shape = parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
+    last = next(a for a in actions(bar) if a.successor == t_shape)
+    decision = make_robot("ppbr", ("T", "L"), [0.5, 0.5], abstain_off_model=False).respond(
+        bar, last, np.random.default_rng(0)
+    )
+    assert decision.action is None
+    assert decision.reason.endswith("; goal size reached")
+    assert decision.value == pytest.approx(1.0, abs=1e-12)
