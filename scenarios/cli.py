@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Sequence
 from typing import NoReturn
@@ -62,6 +64,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _listen_to_interrupts() -> None:
+    """Ctrl-C (SIGINT) stops a run or a sweep cleanly, even when the process started with
+    SIGINT ignored, as a shell without job control starts its background commands: there a
+    `kill -INT` would otherwise be lost and the run would play on."""
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.SIG_IGN):
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; bad input is one line on stderr and exit 2, before any work starts.
 
@@ -70,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     a JSON, would be worse than a clear failure (exit 1, one line). The physics commands keep
     numpy's warnings: there an episode's own status records what went wrong.
     """
+    _listen_to_interrupts()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

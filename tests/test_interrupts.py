@@ -45,12 +45,17 @@ def _session(sid: int) -> list[int]:
     return found
 
 
-def _start(out: Path, *extra: str) -> subprocess.Popen[bytes]:
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell starts a background command
+
+
+def _start(out: Path, *extra: str, sigint_ignored: bool = False) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
     argv = [sys.executable, "-m", "scenarios.cli", "run", "corrigibility", "--out", str(out),
             *extra]
     return subprocess.Popen(argv, cwd=ROOT, env=env, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_ignore_sigint if sigint_ignored else None)
 
 
 def _wait_for_steps(out: Path, robots: tuple[str, ...], process: subprocess.Popen[bytes]) -> None:
@@ -82,8 +87,11 @@ def _check_json(path: Path) -> dict | None:
 
 
 @pytest.mark.slow
-def test_sigint_stops_both_workers_and_records_interrupted(tmp_path: Path) -> None:
-    process = _start(tmp_path, "--no-record")
+@pytest.mark.parametrize("sigint_ignored", [False, True], ids=["foreground", "background"])
+def test_sigint_stops_both_workers_and_records_interrupted(
+    tmp_path: Path, sigint_ignored: bool
+) -> None:
+    process = _start(tmp_path, "--no-record", sigint_ignored=sigint_ignored)
     _wait_for_steps(tmp_path, ("ioc", "ppbr"), process)
     sent = time.monotonic()
     process.send_signal(signal.SIGINT)
