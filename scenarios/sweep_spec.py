@@ -12,6 +12,7 @@ from ppbr.blocks.library import parse_state
 from ppbr.errors import PPBRError
 from ppbr.policies import HUMANS, ROBOTS
 from scenarios.parsing import CliError, parse_beta, parse_gamma, shown, split_names
+from scenarios.scenario_fields import MAX_LABEL_SIZE, action_labels
 
 DEFAULT_PRIORS = (
     "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
@@ -101,6 +102,13 @@ def parse_spec(args: argparse.Namespace) -> SweepSpec:
     }
     text = args.robot_prefer
     prefer = tuple(split_names(text, "--robot-prefer")) if text.strip() else ()
+    for names in sets:
+        size = len(goal_set(names)[1][0])
+        known = action_labels(size) if size <= MAX_LABEL_SIZE else frozenset()
+        for label in prefer:
+            if known and label not in known:
+                raise CliError(f"--robot-prefer: {shown(label)} is no action label of the goals' "
+                               "states (e.g. up, side)")
     noise = parse_noise_levels(getattr(args, "human_noise", None) or "0")
     gripper = getattr(args, "gripper", None) or "jaws"
     if mode == "symbolic" and (noise != ((0.0, 0.0),) or gripper != "jaws"):

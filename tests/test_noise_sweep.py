@@ -73,3 +73,9 @@ def test_a_different_outcome_is_explained_or_counted_silent() -> None:
     assert noisy["faults"] == {"PerceptionFault": 1}
     assert noisy["perceived_as_intended_rate"] == 0.75 and noisy["abstained_rate"] == 0.25
     assert rows[0]["same_outcome_rate"] == rows[2]["same_outcome_rate"] == 1.0
+
+
+def test_an_unknown_robot_prefer_label_is_refused() -> None:
+    with pytest.raises(CliError, match="--robot-prefer: 'upp'"):
+        parse_spec(_args(robot_prefer="upp"))
+    assert parse_spec(_args(robot_prefer="up,side")).robot_options == {"prefer": ("up", "side")}
