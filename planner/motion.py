@@ -57,15 +57,19 @@ class Mover:
     def follow(self, path: JointPath) -> None:
         """Track a joint path, updating the servo targets every `control_steps` steps."""
         dt = self.control_steps * self.world.timestep
-        t = 0.0
         ctrl = self.world.data.ctrl
-        while t < path.duration:
-            q_now = path.at(t)
-            t += dt
-            q_next = path.at(t)
-            ctrl[self.index.actuators] = q_next + self.lead * (q_next - q_now) / dt
+        # The control times 0, dt, 2 dt, ... summed one step at a time, as a running clock
+        # would (k * dt rounds differently); every target sampled in one vectorised call.
+        count = max(1, int(np.ceil(path.duration / dt)) + 2)
+        times = np.concatenate(([0.0], np.add.accumulate(np.full(count, dt))))
+        steps = int(np.count_nonzero(times < path.duration))
+        targets = path.sample(times[: steps + 1])
+        leads = targets[1:] + self.lead * (targets[1:] - targets[:-1]) / dt
+        actuators = self.index.actuators
+        for k in range(steps):
+            ctrl[actuators] = leads[k]
             self._step(self.control_steps)
-        ctrl[self.index.actuators] = path.end
+        ctrl[actuators] = path.end
 
     def wait(self, seconds: float) -> None:
         """Hold the current targets."""

@@ -62,11 +62,29 @@ class JointPath:
             i = min(int(u), len(self.waypoints) - 2)
             frac = u - i
         else:
-            i = int(np.clip(np.searchsorted(self.knots, u, side="right") - 1, 0,
-                            len(self.waypoints) - 2))
+            found = int(np.searchsorted(self.knots, u, side="right")) - 1
+            i = min(max(found, 0), len(self.waypoints) - 2)
             span = self.knots[i + 1] - self.knots[i]
             frac = min(max((u - self.knots[i]) / span, 0.0), 1.0) if span > 0 else 1.0
         return (1.0 - frac) * self.waypoints[i] + frac * self.waypoints[i + 1]
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """`at` for many times at once (k, 7): the same arithmetic, element by element."""
+        n = len(self.waypoints)
+        if self.duration <= 0.0 or n == 1:
+            return np.tile(self.waypoints[-1], (len(times), 1))
+        u = np.asarray(min_jerk(np.asarray(times, dtype=float) / self.duration))
+        if self.knots is None:
+            u = u * (n - 1)
+            i = np.minimum(u.astype(int), n - 2)
+            frac = u - i
+        else:
+            i = np.clip(np.searchsorted(self.knots, u, side="right") - 1, 0, n - 2)
+            span = self.knots[i + 1] - self.knots[i]
+            safe = np.where(span > 0, span, 1.0)
+            frac = np.where(span > 0, np.minimum(np.maximum((u - self.knots[i]) / safe, 0.0),
+                                                 1.0), 1.0)
+        return (1.0 - frac)[:, None] * self.waypoints[i] + frac[:, None] * self.waypoints[i + 1]
 
     @property
     def end(self) -> np.ndarray:
