@@ -7,11 +7,11 @@ import importlib
 # Modules by full name: the package re-exports a function called `actions`, which shadows
 # the module of that name as a package attribute.
 _MEMOS: dict[str, tuple[str, ...]] = {
-    "ppbr.blocks.group": ("_canonical",),
+    "ppbr.blocks.group": ("_canonical", "_canonical_tuple"),
     "ppbr.blocks.actions": ("_successors", "_actions"),
     "ppbr.blocks.reward": ("best_overlap",),
     "ppbr.blocks.dp": ("_v_team", "_v_alone"),
-    "ppbr.blocks.library": ("_named", "enumerate_structures", "library"),
+    "ppbr.blocks.library": ("_named", "enumerate_structures", "library", "_goal_set"),
     "ppbr.blocks.builder": ("_build",),
 }
 

@@ -52,6 +52,13 @@ def normalise(cells: Iterable[Cell]) -> Canonical:
 
 def canonical(cells: Iterable[Iterable[int]]) -> Canonical:
     """The canonical form: min over the 4 rotations of the normalised sorted tuple."""
+    if type(cells) is tuple:  # states are tuples: the episode loop asks for the same ones often
+        return _canonical_tuple(cells)
+    return _canonical(as_structure(cells))
+
+
+@lru_cache(maxsize=1 << 16)
+def _canonical_tuple(cells: tuple[Iterable[int], ...]) -> Canonical:
     return _canonical(as_structure(cells))
 
 

@@ -117,7 +117,11 @@ def goal(name: str) -> Canonical:
 
 def goal_set(names: Iterable[str]) -> tuple[tuple[str, ...], tuple[Canonical, ...]]:
     """Names and forms of a goal set: distinct, all of one size, at least two."""
-    listed = tuple(names)
+    return _goal_set(tuple(names))
+
+
+@lru_cache(maxsize=1 << 10)
+def _goal_set(listed: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[Canonical, ...]]:
     forms = tuple(goal(n) for n in listed)
     if len(set(forms)) != len(forms):
         raise GoalError(f"goal set {list(listed)} names the same shape twice")
