@@ -291,7 +291,11 @@ class ProgressObserver:
     def notify(self, event: Event) -> None:
         if isinstance(event, PlacementDone):
             record = event.record
-            self.progress(len(event.state), event.size, _turn_text(record.actor, record.action))
+            if record.decision == "fault":  # decided, but the world failed: say what failed
+                text = f"{record.actor}: {record.intended_action} FAILED"
+            else:
+                text = _turn_text(record.actor, record.action)
+            self.progress(len(event.state), event.size, text)
 
     def close(self) -> None:
         return None

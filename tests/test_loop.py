@@ -11,6 +11,7 @@ import pytest
 from ppbr.blocks import Action, Canonical, action_by_label, actions, canonical
 from scenarios.events import DecisionMade, EpisodeEnded, EpisodeStarted, PlacementDone
 from scenarios.loop import play
+from scenarios.observers import ProgressObserver
 from scenarios.records import EpisodeSetup
 from scenarios.worlds import PlacementPlan, SymbolicWorld
 
@@ -124,7 +125,10 @@ def test_a_typed_world_fault_is_a_fault_without_traceback() -> None:
                 raise UnreachableTarget("no room")
             return super().plan(actor, action, state)
 
-    result = play(SETUP, Unreachable(), seed=0)
+    seen: list[str] = []
+    progress = ProgressObserver(lambda done, total, text: seen.append(text))
+    result = play(SETUP, Unreachable(), seed=0, observers=[progress])
+    assert seen[-1] == "robot: up FAILED"
     assert result.status == "fault" and result.error is not None
     assert "traceback" not in result.error and result.error["type"] == "UnreachableTarget"
     last = result.steps[-1]
