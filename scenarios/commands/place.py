@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from scenarios.parsing import check_count, check_seed
+from sim.layout import GRIPPERS
 
 Cell = tuple[int, int, int]
 FACES: tuple[Cell, ...] = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
@@ -67,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--gripper",
-        choices=("jaws", "suction"),
+        choices=GRIPPERS,
         default="jaws",
         help="the arm's end effector (default jaws); suction trials build whole 4-block "
         "structures, corner cells included",

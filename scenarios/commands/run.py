@@ -38,6 +38,7 @@ from scenarios.journal import (
 )
 from scenarios.observers import DEFAULT_RECORD_HZ
 from scenarios.parsing import CliError, check_count, check_seed, parse_noise, shown
+from sim.layout import GRIPPERS
 
 ROBOT_CHOICES = ROBOTS
 MAX_RECORD_HZ = 1000.0
@@ -79,7 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ".steps.jsonl files, removed before this run starts); without it such a DIR is refused",
     )  # fmt: skip
     parser.add_argument(
-        "--gripper", choices=("jaws", "suction"), default=None,
+        "--gripper", choices=GRIPPERS, default=None,
         help="the robot's end effector (default: the scenario's, else jaws); suction also "
         "places cells with neighbours across both horizontal axes",
     )

@@ -20,6 +20,7 @@ from scenarios.sweep_spec import SweepSpec, parse_spec, spec_from_json, spec_to_
 from scenarios.sweeps.backends import BACKENDS
 from scenarios.sweeps.store import Store, check_out
 from scenarios.sweeps.tables import print_tables
+from sim.layout import GRIPPERS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -82,7 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "DIR/noise.png compare the levels (default 0)",
     )
     parser.add_argument(
-        "--gripper", choices=("jaws", "suction"), default=None,
+        "--gripper", choices=GRIPPERS, default=None,
         help="physical: the robot's end effector (jaws)",
     )
     runs = parser.add_argument_group(

@@ -24,12 +24,10 @@ from gymnasium import spaces
 from pettingzoo import AECEnv
 from pettingzoo.utils import wrappers
 
-from scenarios.envs.config import EnvConfig, as_config
+from scenarios.envs.config import RENDER_MODES, EnvConfig, as_config, check_render_mode
 from scenarios.envs.game import AGENTS, BlockGame
 from scenarios.envs.spaces import action_space, observation_space
 from scenarios.scenario import Scenario
-
-RENDER_MODES: tuple[str, ...] = ("rgb_array",)
 
 
 class raw_env(AECEnv):  # lower case: PettingZoo's module convention
@@ -47,11 +45,8 @@ class raw_env(AECEnv):  # lower case: PettingZoo's module convention
         **overrides: Any,
     ) -> None:
         super().__init__()
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, "
-                             f"got {render_mode!r}")
+        self.render_mode = check_render_mode(render_mode)
         self.config = as_config(config, scenario, world, overrides)
-        self.render_mode = render_mode
         self.game = BlockGame(self.config)
         self.possible_agents = list(AGENTS)
         self.agents = list(AGENTS)

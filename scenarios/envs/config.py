@@ -130,3 +130,15 @@ def as_config(config: EnvConfig | None, scenario: str | Scenario, world: str,
     if overrides:
         raise ScenarioError(f"pass either config or overrides, not both: {sorted(overrides)}")
     return config
+
+
+RENDER_MODES: tuple[str, ...] = ("rgb_array",)
+"""How the environments render: an RGB array (the MuJoCo camera, or a drawing of the cells)."""
+
+
+def check_render_mode(render_mode: str | None) -> str | None:
+    """None or one of RENDER_MODES (ValueError naming it otherwise)."""
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, "
+                         f"got {render_mode!r}")
+    return render_mode

@@ -22,12 +22,11 @@ import gymnasium
 import numpy as np
 
 from ppbr.policies import Human, make_human
-from scenarios.envs.config import EnvConfig, as_config
+from scenarios.envs.config import RENDER_MODES, EnvConfig, as_config, check_render_mode
 from scenarios.envs.game import BlockGame, Outcome
 from scenarios.envs.spaces import action_space, observation_space
 from scenarios.scenario import Scenario
 
-RENDER_MODES: tuple[str, ...] = ("rgb_array",)
 INVALID_ACTION_REWARD = 0.0
 """A masked action places nothing: no team reward, and the episode ends truncated."""
 
@@ -46,11 +45,8 @@ class _OnePlayerEnv(gymnasium.Env):
         config: EnvConfig | None = None,
         **overrides: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, "
-                             f"got {render_mode!r}")
+        self.render_mode = check_render_mode(render_mode)
         self.config = as_config(config, scenario, world, overrides)
-        self.render_mode = render_mode
         self.game = BlockGame(self.config)
         self.action_space = action_space(self.config)
         self.observation_space = observation_space(self.config, self.player)
