@@ -21,8 +21,11 @@
     - noslip_iterations 3, for the jaws' friction grasp: without it the held cube slipped
       5.2 mm down the pads (and 3.6 mm across them) over a lift, a 0.5 m transport and three
       10 cm up-and-down moves; with it, 1.7 mm and 0.4 mm (the planner's pre-release
-      correction removes the rest). No measurable cost in real-time factor (20.7 vs 20.8).
-      With impratio 50 (and no noslip) the pads lost the cube in the first lift.
+      correction removes the rest). With impratio 50 (and no noslip) the pads lost the cube
+      in the first lift. The noslip pass costs a quarter of mj_step's time over an episode
+      (the corrigibility episode: 0.57 s of physics with it on throughout, 0.43 s off), so
+      sim.world.World runs it only while the arm grips a cube (World.hold_by_friction); the
+      episode's placement errors are the same to 1 um (0.110 / 0.155 mm).
   -->
   <include file="arm.xml"/>
 

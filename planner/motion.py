@@ -39,12 +39,13 @@ class Mover:
         self.lead = (kv + model.dof_damping[self.index.dof]) / kp
         self.physics_wall: float = 0.0  # wall-clock seconds spent inside mj_step
         self.physics_sim: float = 0.0  # simulated seconds advanced
+        self._timestep = world.timestep  # read once: this runs at every physics step
 
     def _step(self, n: int) -> None:
         start = time.perf_counter()
         self.world.step(n)
         self.physics_wall += time.perf_counter() - start
-        self.physics_sim += n * self.world.timestep
+        self.physics_sim += n * self._timestep
 
     @property
     def q(self) -> np.ndarray:

@@ -120,6 +120,7 @@ class PickPlace:
                 self._recover(world, mover)
             raise
         finally:
+            world.hold_by_friction(False)
             self.physics_wall += mover.physics_wall
             self.physics_sim += mover.physics_sim
 
@@ -203,6 +204,7 @@ class PickPlace:
         grasp = cube_pos + [0, 0, s.cup_standoff if idx.suction else 0.0]
         tool = self._move(mover, tool, ToolPose(grasp, squeeze), s.fine_speed)
         mover.converge()
+        world.hold_by_friction(True)  # until _let_go has opened the grip
         if idx.suction:
             mover.jaws(SUCTION_ON, s.suction_time)
             mover.wait(DWELL_S)
@@ -328,6 +330,7 @@ class PickPlace:
             mover.jaws(SUCTION_OFF, self.settings.suction_time)
         else:
             mover.jaws(GRIPPER_OPEN, RELEASE_S)
+        world.hold_by_friction(False)
         tool = self._tool_now(world, mover.index)
         up = max(tool.pos[2] + BACK_OFF_M, self._travel_height(world, None, tool.pos))
         lift_speed = 2 * self.settings.fine_speed

@@ -12,7 +12,11 @@ from planner.poses import tool_down
 from sim.angles import wrap
 from sim.profile import min_jerk
 
-PATH_STEP: float = 0.01  # metres between IK waypoints along a line
+# Metres between IK waypoints along a line. The tool leaves the line between waypoints (joint
+# interpolation) by at most 0.10 mm at 1 cm, 0.19 mm at 2 cm and 0.35 mm at 3 cm (four
+# lines across the workspace, 400 samples each); 2 cm halves the IK solves of an episode
+# (302 -> 157 in the corrigibility episode) and leaves its placement errors at 0.06-0.16 mm.
+PATH_STEP: float = 0.02
 ANGLE_STEP: float = math.radians(5.0)  # radians of wrist turn between waypoints
 # Joint interpolation between waypoints whose joints differ a lot leaves the line, and a
 # segment timed by its tool travel alone can ask the servos for more than they follow (a

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -99,7 +99,7 @@ def play(
     raised: BaseException | None = None
     try:
         hz = _tick_hz(bus)
-        on_tick = (lambda physics: bus.emit(PhysicsTick(physics))) if hz else None
+        on_tick = _ticker(bus) if hz else None
         info = world.begin(run.state, on_tick, hz)
         bus.emit(EpisodeStarted(setup, world.kind, size, info.physics, info.seed, info.anchor))
         _turns(run, setup, world, bus, human, robot, rng, size)
@@ -152,6 +152,19 @@ def play(
     if raised is not None:
         raise raised
     return result
+
+
+def _ticker(bus: Bus) -> Callable[[Any], None]:
+    """The physics listener: the PhysicsTick event made once per world (it runs at every
+    sample, and the event only names the world)."""
+    made: list[PhysicsTick] = []
+
+    def on_tick(physics: Any) -> None:
+        if not made or made[0].physics is not physics:
+            made[:] = [PhysicsTick(physics)]
+        bus.emit(made[0])
+
+    return on_tick
 
 
 def _tick_hz(bus: Bus) -> float | None:

@@ -78,8 +78,8 @@ def _status_text(state: tuple[tuple[int, int, int], ...], owners: dict, decision
 class RecordingObserver:
     """Writes the episode's .rrd: body poses at `tick_hz`, events, beliefs, the structure.
 
-    Each completed turn is checkpointed to the file, so a killed run keeps every completed
-    turn.
+    Each completed turn is checkpointed to the file without waiting for it, one checkpoint in
+    flight at a time: a killed run keeps every completed turn but possibly the last.
     """
 
     def __init__(self, path: str | Path, frames: Callable[[], np.ndarray | None] | None = None,
@@ -159,7 +159,7 @@ class RecordingObserver:
         label = _turn_text(record.actor, record.action)
         self._status = (event.state, owners, outlines, f"{label} ({record.decision})")
         self._log_status()
-        rec.checkpoint()
+        rec.checkpoint(wait=False)  # on disk by the next turn's end (at most one in flight)
 
     def _log_status(self) -> None:
         state, owners, outlines, turn = self._status

@@ -10,7 +10,8 @@ The episode adds the symbolic structure (cells coloured by who placed them, each
 outline aligned to it), the R1/R3 beliefs over the goals as step plots held to the end, a text
 panel with the symbolic state and the last decision, a log of actions and events, and camera
 images. Crash safety: `checkpoint` (called at each completed turn) writes everything buffered
-to the file, so a killed run leaves a file holding every completed turn.
+to the file, one checkpoint in flight at a time, so a killed run leaves a file holding every
+completed turn but possibly the last.
 """
 
 from __future__ import annotations
@@ -65,26 +66,29 @@ class Recorder:
         recording_id: str | None = None,
         goals: Sequence[str] = (),
         true_goal: str | None = None,
-        flush_every: int = 512,
+        flush_every: int = 2048,
         scene_eye: tuple[Sequence[float], Sequence[float]] | None = None,
         camera: bool = True,
     ) -> None:
-        """`flush_every`: pose samples buffered before they are sent to the file; `camera`:
-        the layout has a camera view (for `log_image`)."""
+        """`flush_every`: pose samples buffered before they are sent to the file (each turn's
+        checkpoint sends them too; the default, 34 s at 60 Hz, leaves that to the turns: every
+        send costs the writer one Rerun call per body that moved, ~0.3 ms of Python that holds
+        the GIL the physics loop needs); `camera`: the layout has a camera view (for
+        `log_image`)."""
         import rerun as rr
 
         if flush_every < 1:
             raise ValueError(f"flush_every must be at least 1, got {flush_every}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "wb"):  # a path that cannot be written fails here, not later
+            pass
         self._rr = rr
         self._model = model
         self._goals = tuple(goals)
         self._true_goal = true_goal
         self._flush_every = flush_every
-        self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        self._rec.save(str(self.path),
-                       default_blueprint=default_blueprint(self._goals, scene_eye, camera))
+        self._rec: Any = None  # made on the writer thread, by the first job
         self._bodies = moving_bodies(model)
         n = len(self._bodies)
         self._index = np.asarray(self._bodies, dtype=np.intp)
@@ -92,6 +96,8 @@ class Recorder:
         self._times = np.empty(flush_every, dtype=np.float64)
         self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float64)
         self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float64)
+        self._data: Any = None  # the MjData last sampled, and views of its poses
+        self._xpos = self._xquat = np.empty(0)
         self._last_cells = np.full((n, 7), np.nan)  # NaN: differs from any first sample
         self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue()
         self._job_error: BaseException | None = None
@@ -103,6 +109,9 @@ class Recorder:
         self._time = 0.0
         self._beliefs: dict[str, float] = {}
         self._closed = False
+        self._checkpointed = threading.Event()  # the last checkpoint has reached the file
+        self._checkpointed.set()
+        self._submit(partial(self._open, application_id, recording_id, scene_eye, camera))
         self._submit(self._log_static_scene)
 
     # -- the writer thread ------------------------------------------------------------------
@@ -114,6 +123,8 @@ class Recorder:
                     job()
                 except BaseException as exc:  # reported by the next submit or by close
                     self._job_error = exc
+            if self._job_error is not None:
+                self._checkpointed.set()  # nothing more reaches the file: stop waiting for it
 
     def _submit(self, job: Callable[[], None]) -> None:
         """Run `job` on the writer thread, after the jobs before it. The heavy logging (static
@@ -122,6 +133,15 @@ class Recorder:
             raise RuntimeError(f"the recording writer failed: {self._job_error}") from (
                 self._job_error)
         self._jobs.put(job)
+
+    def _open(self, application_id: str, recording_id: str | None,
+              scene_eye: tuple[Sequence[float], Sequence[float]] | None, camera: bool) -> None:
+        """The stream and its file, with the layout (on the writer thread: building the
+        blueprint and opening the file cost milliseconds the episode need not wait for)."""
+        rr = self._rr
+        self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self._rec.save(str(self.path),
+                       default_blueprint=default_blueprint(self._goals, scene_eye, camera))
 
     # -- static geometry -------------------------------------------------------------------
     def _log_static_scene(self) -> None:
@@ -178,8 +198,10 @@ class Recorder:
         """Sample the moving bodies' world poses at `data.time` (cheap: a copy; which bodies
         moved is worked out per batch in `flush`)."""
         row = self._buffered
-        self._pos[row] = data.xpos  # every body: a plain copy is cheaper than picking some
-        self._quat[row] = data.xquat
+        if data is not self._data:  # the arrays' views, made once (a MjData never moves them)
+            self._data, self._xpos, self._xquat = data, data.xpos, data.xquat
+        self._pos[row] = self._xpos  # every body: a plain copy is cheaper than picking some
+        self._quat[row] = self._xquat
         self._time = self._times[row] = data.time
         self._buffered += 1
         self._samples += 1
@@ -204,11 +226,13 @@ class Recorder:
         rows = self._buffered
         if rows == 0:
             return
-        pos, quat = self._pos[:rows, self._index], self._quat[:rows, self._index]
-        times = self._times[:rows]
-        self._times = np.empty_like(self._times)  # the writer keeps the old one
+        pos, quat, times = self._pos, self._quat, self._times
+        # The writer keeps these buffers and picks the rows and bodies; fresh ones here.
+        self._pos, self._quat = np.empty_like(pos), np.empty_like(quat)
+        self._times = np.empty_like(times)
         self._buffered = 0
-        self._submit(lambda: self._send_poses(pos, quat, times))
+        self._submit(lambda: self._send_poses(pos[:rows, self._index], quat[:rows, self._index],
+                                              times[:rows]))
 
     def _send_poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
         rr = self._rr
@@ -227,11 +251,15 @@ class Recorder:
             )
 
     def checkpoint(self, wait: bool = True) -> None:
-        """Have everything so far written to the file; with `wait`, return once it is there
-        (a run killed after that keeps it). Rerun's own non-blocking flush is not enough: its
-        file writer keeps data buffered."""
+        """Have everything so far written to the file. With `wait`, return once it is there
+        (a run killed after that keeps it). Without, return at once, but only once the
+        previous checkpoint has reached the file: at most one is ever in flight, so a run
+        killed after two checkpoints keeps everything up to the first of them, and
+        usually the second too (the writer needs milliseconds for it). Rerun's own
+        non-blocking flush is not enough: its file writer keeps data buffered."""
+        self._await_checkpoint()
         self.flush()
-        done = threading.Event()
+        done = self._checkpointed = threading.Event()
 
         def job() -> None:
             try:
@@ -240,9 +268,16 @@ class Recorder:
                 done.set()
 
         self._submit(job)
-        if wait and not done.wait(CHECKPOINT_TIMEOUT_S):
+        if wait:
+            self._await_checkpoint()
+
+    def _await_checkpoint(self) -> None:
+        if not self._checkpointed.wait(CHECKPOINT_TIMEOUT_S):
             raise RuntimeError(f"the recording did not reach {self.path} in "
                                f"{CHECKPOINT_TIMEOUT_S:g} s")
+        if self._job_error is not None:
+            raise RuntimeError(f"the recording writer failed: {self._job_error}") from (
+                self._job_error)
 
     # -- episode events --------------------------------------------------------------------
     def set_time(self, seconds: float) -> None:
@@ -343,8 +378,9 @@ class Recorder:
         finally:
             self._jobs.put(None)
             self._worker.join()
-            self._rec.flush()
-            self._rec.disconnect()
+            if self._rec is not None:
+                self._rec.flush()
+                self._rec.disconnect()
         if self._job_error is not None:
             raise RuntimeError(f"the recording writer failed: {self._job_error}") from (
                 self._job_error)

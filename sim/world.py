@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -83,10 +84,16 @@ class World:
         # fancy-indexing read per call instead of six
         self._all_lin = self._all_dofs[:, None] + np.arange(3)
         self._all_ang = self._all_dofs[:, None] + np.arange(3, 6)
+        # The scene's noslip iterations serve the arm's friction grasp (assets/scene.xml);
+        # they are on only while it holds a cube (`hold_by_friction`), elsewhere they cost a
+        # quarter of each step and the hand's weld and resting cubes do not need them.
+        self.grasp_noslip_iterations = int(model.opt.noslip_iterations)
+        model.opt.noslip_iterations = 0
         self.rng = np.random.default_rng(0)
         self.steps = 0
         """Physics steps taken since the last reset."""
         self._listeners: list[_Listener] = []
+        self._next_due: float = math.inf  # the step count at which a listener is next due
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
@@ -197,6 +204,18 @@ class World:
         pos, _ = self.block_pose(block_id)
         return bool(np.all(np.abs(pos[:2] - centre[:2]) <= half[:2]))
 
+    # --- the arm's grasp ---------------------------------------------------------------------
+
+    def hold_by_friction(self, holding: bool) -> None:
+        """Switch the noslip pass of the constraint solver on while the arm's end effector
+        grips a cube (from the closing of the grip to its opening), off otherwise."""
+        self.model.opt.noslip_iterations = self.grasp_noslip_iterations if holding else 0
+
+    @property
+    def holding_by_friction(self) -> bool:
+        """Whether the noslip pass is on (see `hold_by_friction`)."""
+        return bool(self.model.opt.noslip_iterations)
+
     # --- time -----------------------------------------------------------------------------
 
     @property
@@ -217,6 +236,8 @@ class World:
         """
         self.rng = np.random.default_rng(seed)
         self.steps = 0
+        self.hold_by_friction(False)
+        self._schedule()
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         if key >= 0:
             mujoco.mj_resetDataKeyframe(self.model, self.data, key)
@@ -241,25 +262,36 @@ class World:
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
         self._listeners.append(_Listener(fn, int(every)))
+        self._schedule()
 
     def remove_listener(self, fn: TickListener) -> None:
         """Stop calling `fn`."""
         self._listeners = [item for item in self._listeners if item.fn is not fn]
+        self._schedule()
+
+    def _schedule(self) -> None:
+        """The next step count at which some listener is due (inf: none)."""
+        self._next_due = min(
+            (self.steps + item.every - self.steps % item.every for item in self._listeners),
+            default=math.inf,
+        )
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by n timesteps, calling listeners at their steps."""
-        if not self._listeners:
+        if self.steps + n < self._next_due:  # no listener due: one call, no bookkeeping
             mujoco.mj_step(self.model, self.data, nstep=n)
             self.steps += n
             return
         while n > 0:
-            block = min(min(item.every - self.steps % item.every for item in self._listeners), n)
+            block = int(min(self._next_due - self.steps, n))
             mujoco.mj_step(self.model, self.data, nstep=block)
             self.steps += block
             n -= block
-            for item in self._listeners:
-                if self.steps % item.every == 0:
-                    item.fn(self)
+            if self.steps >= self._next_due:
+                self._schedule()
+                for item in self._listeners:
+                    if self.steps % item.every == 0:
+                        item.fn(self)
 
     def settle(
         self,

@@ -2,7 +2,8 @@
 
 The corrigibility scenario's PPBR episode is played four ways (bare; with the .rrd recording;
 with the MP4 video; with both) and each wall time is reported as a ratio to the bare episode
-measured in the same run. With `--repeat N` each variant runs N times and the minimum counts.
+measured in the same run. With `--repeat N` each variant runs N times, the variants in turn,
+and the minimum counts. A wall time is the whole `run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -26,26 +28,36 @@ class BenchmarkError(RuntimeError):
     """An episode of the benchmark did not complete, so its time means nothing."""
 
 
-def _time_variant(name: str, record: bool, video: bool, repeat: int, out: Path) -> dict[str, Any]:
+def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
+    """One episode of a variant: the wall time of the whole call (the files are complete when
+    it returns; the episode's own wall_seconds stops before the observers close them)."""
     from scenarios.episode import run_episode
     from scenarios.scenario import load
 
     scenario = load("corrigibility").with_overrides(robot="ppbr")
-    walls, sims, sizes = [], [], {}
+    rrd = out / f"{name}-{i}.rrd" if record else None
+    mp4 = out / f"{name}-{i}.mp4" if video else None
+    start = time.perf_counter()
+    result = run_episode(scenario, rrd_path=rrd, video_path=mp4)
+    wall = time.perf_counter() - start
+    if result.status != "ok":
+        raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
+    return {"wall_s": wall, "episode_loop_s": result.wall_seconds, "sim_s": result.sim_seconds,
+            "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
+
+
+def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
+    """Every variant `repeat` times, in turn (bare, recording, ..., bare, ...), so that a
+    change of the machine's load falls on all of them; the fastest run of each counts."""
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
     for i in range(repeat):
-        rrd = out / f"{name}-{i}.rrd" if record else None
-        mp4 = out / f"{name}-{i}.mp4" if video else None
-        result = run_episode(scenario, rrd_path=rrd, video_path=mp4)
-        if result.status != "ok":
-            raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
-        walls.append(result.wall_seconds)
-        sims.append(result.sim_seconds)
-        sizes = {k: Path(p).stat().st_size for k, p in result.files.items()}
-    return {
-        "wall_s": min(walls),
-        "sim_s": sims[walls.index(min(walls))],
-        "bytes": sizes,
-    }
+        for name, record, video in VARIANTS:
+            runs[name].append(_time_once(name, record, video, i, out))
+    timings = {}
+    for name, done in runs.items():
+        best = min(done, key=lambda r: r["wall_s"])
+        timings[name] = {**best, "walls_s": [r["wall_s"] for r in done]}
+    return timings
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -56,10 +68,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     import trimesh  # noqa: F401
 
     with tempfile.TemporaryDirectory(prefix="ppbr-bench-") as tmp:
-        timings = {
-            name: _time_variant(name, record, video, repeat, Path(tmp))
-            for name, record, video in VARIANTS
-        }
+        timings = _time_variants(repeat, Path(tmp))
     bare = timings["bare"]["wall_s"]
     result: dict[str, Any] = {
         "scenario": "corrigibility (ppbr)",
