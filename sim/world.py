@@ -293,6 +293,22 @@ class World:
                     if self.steps % item.every == 0:
                         item.fn(self)
 
+    def drive(self, actuators: np.ndarray, targets: np.ndarray) -> None:
+        """One physics step per row of `targets` (k, len(actuators)), the row written to
+        those actuators' controls before its step: a servo path sampled at the physics rate.
+        Listeners are called at their steps, as by `step`."""
+        ids = np.asarray(actuators, dtype=int)
+        contiguous = len(ids) > 0 and bool(np.all(np.diff(ids) == 1))
+        index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids  # a slice is cheaper
+        ctrl, model, data, step = self.data.ctrl, self.model, self.data, mujoco.mj_step
+        for row in targets:
+            ctrl[index] = row
+            if self.steps + 1 < self._next_due:  # `step`'s fast path, inlined: ~16k calls
+                step(model, data)
+                self.steps += 1
+            else:
+                self.step(1)
+
     def settle(
         self,
         max_time: float = 3.0,
