@@ -8,6 +8,7 @@ collision avoidance sees what the real arm might hit.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Sequence
@@ -57,7 +58,18 @@ class IkStats:
 
 def build_ik_model(edge: float = 0.05, gripper: Gripper = "jaws") -> mujoco.MjModel:
     """arm.xml with its end effector, without the jaws' joints, actuators or keyframes, plus
-    MAX_OBSTACLES parked boxes."""
+    MAX_OBSTACLES parked boxes (a fresh copy: ArmIk moves and sizes the boxes)."""
+    key = (float(edge), gripper, ARM_XML.stat().st_mtime_ns)
+    if key not in _IK_MODELS:
+        _IK_MODELS[key] = _compile_ik_model(edge, gripper)
+    return copy.copy(_IK_MODELS[key])
+
+
+_IK_MODELS: dict[tuple[float, str, int], mujoco.MjModel] = {}
+"""Compiled IK models (a few ms each, once per episode before)."""
+
+
+def _compile_ik_model(edge: float, gripper: Gripper) -> mujoco.MjModel:
     spec = compose_spec(ARM_XML, gripper)
     for key in list(spec.keys):
         spec.delete(key)

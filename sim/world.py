@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -101,12 +102,17 @@ class World:
         (`"jaws"`, the default, or `"suction"`) attached at its flange, and reset it with
         seed 0. A file without the arm's flange site loads as it is."""
         path = Path(path) if path is not None else SCENE_PATH
-        try:
-            spec = mujoco.MjSpec.from_file(str(path))
-        except ValueError as exc:
-            raise SceneError(f"cannot load scene {path}: {exc}") from exc
-        model = compose(path, gripper) if spec.site("flange") is not None else spec.compile()
-        world = cls(model)
+        key = _source_key(path, gripper)
+        model = _COMPILED.get(key)
+        if model is None:
+            try:
+                spec = mujoco.MjSpec.from_file(str(path))
+            except ValueError as exc:
+                raise SceneError(f"cannot load scene {path}: {exc}") from exc
+            model = compose(path, gripper) if spec.site("flange") is not None else spec.compile()
+            _COMPILED.clear()  # one scene at a time is what episodes and sweeps load
+            _COMPILED[key] = model
+        world = cls(copy.copy(model))  # a World changes its model (options, the hand's welds)
         world.reset(0)
         return world
 
@@ -358,6 +364,19 @@ class World:
             if is_joint and is_servo and self.model.actuator_biasprm[act, 1] != 0.0:
                 joint = self.model.actuator_trnid[act, 0]
                 self.data.ctrl[act] = self.data.qpos[self.model.jnt_qposadr[joint]]
+
+
+_COMPILED: dict[tuple[object, ...], mujoco.MjModel] = {}
+"""The last scene compiled, by `_source_key`: compiling costs ~5 ms of each episode's start,
+a copy 0.4 ms."""
+
+
+def _source_key(path: Path, gripper: Gripper) -> tuple[object, ...]:
+    """What a compiled scene depends on: the file, its folder's MJCF files (the included arm
+    and the end effectors live beside it) and their modification times, the gripper."""
+    folder = path.resolve().parent
+    stamps = tuple(sorted((f.name, f.stat().st_mtime_ns) for f in folder.glob("*.xml")))
+    return (str(path.resolve()), gripper, stamps)
 
 
 @dataclass(frozen=True)

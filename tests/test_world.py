@@ -114,3 +114,63 @@ def test_real_time_factor_at_least_10(world: World) -> None:
     print(f"real-time factor {factor:.1f}")
     assert factor >= 10.0
     world.reset(0)
+
+
+def test_loaded_worlds_have_their_own_models() -> None:
+    """World.load reuses the compiled scene, but each world changes only its own copy."""
+    first, second = World.load(), World.load()
+    assert first.model is not second.model
+    first.model.opt.timestep = 0.004
+    first.hold_by_friction(True)
+    assert second.timestep == 0.002
+    assert not second.holding_by_friction
+    assert World.load().timestep == 0.002
+
+
+def test_load_recompiles_a_changed_scene(tmp_path) -> None:
+    """The compiled-scene memo is keyed by the files' modification times."""
+    import os
+    import shutil
+
+    from sim.scene import ASSETS
+
+    for f in ASSETS.glob("*.xml"):
+        shutil.copy(f, tmp_path / f.name)
+    scene = tmp_path / "scene.xml"
+    assert World.load(scene).timestep == 0.002
+    scene.write_text(scene.read_text().replace('timestep="0.002"', 'timestep="0.001"'))
+    stat = scene.stat()
+    os.utime(scene, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000))
+    assert World.load(scene).timestep == 0.001
+
+
+def test_noslip_only_while_holding() -> None:
+    """The scene's noslip iterations are for the arm's friction grasp: off until it holds."""
+    world = World.load()
+    assert world.grasp_noslip_iterations == 3
+    assert world.model.opt.noslip_iterations == 0
+    world.hold_by_friction(True)
+    assert world.model.opt.noslip_iterations == 3
+    world.reset(1)
+    assert world.model.opt.noslip_iterations == 0
+
+
+def test_drive_is_a_step_per_row_with_listeners_at_their_steps() -> None:
+    """drive(actuators, rows) equals writing each row to the controls and stepping once, and
+    calls listeners at the same steps as step() does."""
+    from planner.arm import ArmIndex
+
+    a, b = World.load(), World.load()
+    actuators = ArmIndex.of(a.model).actuators
+    rows = a.data.ctrl[actuators] + np.linspace(0.0, 0.2, 25)[:, None]
+    seen_a: list[int] = []
+    seen_b: list[int] = []
+    a.add_listener(lambda w: seen_a.append(w.steps), every=4)
+    b.add_listener(lambda w: seen_b.append(w.steps), every=4)
+    a.drive(actuators, rows)
+    for row in rows:
+        b.data.ctrl[actuators] = row
+        b.step()
+    assert seen_a == seen_b == [4, 8, 12, 16, 20, 24]
+    assert a.steps == b.steps == 25
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
