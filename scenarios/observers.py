@@ -95,6 +95,7 @@ class RecordingObserver:
         self._forms: list[tuple[str, tuple[tuple[int, int, int], ...]]] = []
         self._placed: dict[tuple[int, int, int], str] = {}  # physical cell -> who placed it
         self._image_every = 1
+        self._last_image: np.ndarray | None = None  # the video frame logged last
         self._decision = "none yet"
         self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
@@ -109,7 +110,8 @@ class RecordingObserver:
             rec.record_pose(event.physics.data)
             if self._frames is not None and rec.sample_count % self._image_every == 0:
                 frame = self._frames()
-                if frame is not None:
+                if frame is not None and frame is not self._last_image:  # reused: unchanged
+                    self._last_image = frame
                     rec.log_image(frame[::2, ::2])
             return
         self._sync()

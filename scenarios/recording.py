@@ -31,6 +31,7 @@ from scenarios.recording_scene import (
     BELIEF_MARKERS,
     BODIES,
     CAMERA,
+    CAMERA_JPEG_QUALITY,
     CHECKPOINT_TIMEOUT_S,
     GOAL_PANEL_GAP,
     LOG,
@@ -362,7 +363,7 @@ class Recorder:
         """The text panel: the symbolic state and the last decision (markdown)."""
         self._log(STATUS, lambda: self._rr.TextDocument(markdown, media_type="text/markdown"))
 
-    def log_image(self, rgb: np.ndarray, jpeg_quality: int = 80) -> None:
+    def log_image(self, rgb: np.ndarray, jpeg_quality: int = CAMERA_JPEG_QUALITY) -> None:
         """A camera image at the current time, JPEG-compressed (on the writer thread)."""
         pixels = np.array(rgb, dtype=np.uint8, order="C")  # a copy: the caller keeps its own
         self._log(f"{CAMERA}/image",

@@ -19,6 +19,10 @@ CAMERA = "camera"
 STATUS = "status"
 TIMELINE = "sim_time"
 
+CAMERA_JPEG_QUALITY = 60
+"""JPEG quality of the recording's camera images (320 x 240 at 2 Hz, from the video's frames).
+The corrigibility episode's .rrd with --video: 2.29 MB at 80, 1.98 MB at 60, of which the
+images are about half; without --video there are no images (1.16 MB)."""
 POSE_TOL_M = 1e-4
 """Grid of positions: a body's pose is rewritten when it changes cell (0.1 mm: invisible)."""
 QUAT_TOL = 5e-5
