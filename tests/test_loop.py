@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 import pytest
@@ -17,7 +18,11 @@ from scenarios.worlds import PlacementPlan, SymbolicWorld
 
 SETUP = EpisodeSetup(goals=("T", "L"), true_goal="T", prior={"T": 0.2, "L": 0.8},
                      human="h2", robot="ppbr", robot_options={"prefer": ("up",)})
-PARTIAL_UP = canonical([(0, 0, 0), (0, 0, 1)])
+@cache
+def _partial_up():  # built by a test, not at import
+    return canonical([(0, 0, 0), (0, 0, 1)])
+
+
 
 
 class SlippingWorld(SymbolicWorld):
@@ -143,7 +148,7 @@ def test_choose_cell_is_the_realizing_cell_nearest_the_workspace_centre() -> Non
 
     # A column at the workspace centre: `side` has four realizing cells; the one kept is
     # nearest the centre (0.5, 0), i.e. ties broken by the cell tuple, and inside the bounds.
-    side = action_by_label(PARTIAL_UP, "side")
+    side = action_by_label(_partial_up(), "side")
     centred = LatticeFrame.on_table(0.5, 0.0, 0.0)
     column = frozenset({(0, 0, 0), (0, 0, 1)})
     assert choose_cell(centred, column, side.successor) == (-1, 0, 0)
@@ -153,7 +158,7 @@ def test_choose_cell_is_the_realizing_cell_nearest_the_workspace_centre() -> Non
     # Anchored at the -y edge and turned 90 deg: the cell along +y in the world is local -x.
     turned = LatticeFrame.on_table(0.5, -0.15, np.pi / 2)
     assert choose_cell(turned, column, side.successor) == (1, 0, 0)
-    up = action_by_label(PARTIAL_UP, "up")
+    up = action_by_label(_partial_up(), "up")
     assert choose_cell(centred, column, up.successor) == (0, 0, 2)
 
 

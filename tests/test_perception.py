@@ -230,7 +230,10 @@ def test_structures_built_by_the_hand_map_to_their_state(world: World, name: str
 
 # --- the thresholds of SPEC §3, from both sides (no settling: the pose is exactly as set) ---
 
-THRESHOLD_FRAME = LatticeFrame.on_table(0.5, 0.0, 0.6)
+def _threshold_frame() -> LatticeFrame:
+    """The frame of the threshold cases (built per call, not at import: a broken LatticeFrame
+    must fail these tests, not the collection of the whole module)."""
+    return LatticeFrame.on_table(0.5, 0.0, 0.6)
 
 
 def _read_one(
@@ -240,7 +243,7 @@ def _read_one(
     about z relative to the frame, tilted by tilt_deg about its own x, its lowest corner 0.1 mm
     above the table; returns (cell, fault, reading)."""
     world.reset(0)
-    pos, yaw = THRESHOLD_FRAME.cell_to_world((1, 0, 0))
+    pos, yaw = _threshold_frame().cell_to_world((1, 0, 0))
     pos = pos + offset_m * np.array([np.cos(yaw), np.sin(yaw), 0.0])
     turn = yaw + np.radians(yaw_deg)
     tilt = np.radians(tilt_deg)
@@ -251,7 +254,7 @@ def _read_one(
     half = world.block_edge("cube_h0") / 2.0
     pos[2] = TABLE_Z + half * (np.cos(tilt) + np.sin(tilt)) + 1e-4
     world.set_block_pose("cube_h0", pos, quat)
-    seen = perceive(world, THRESHOLD_FRAME)
+    seen = perceive(world, _threshold_frame())
     reading = seen.readings["cube_h0"]
     assert seen.readings.keys() == {"cube_h0"}
     return seen.cells.get("cube_h0"), seen.faults.get("cube_h0"), reading

@@ -5,6 +5,7 @@ built stay put; a cup that cannot hold its cube raises SuctionLost."""
 from __future__ import annotations
 
 import math
+from functools import cache
 from typing import Any
 
 import mujoco
@@ -27,7 +28,11 @@ pytestmark = pytest.mark.slow
 STILL = 1e-3  # built blocks move less than this while a later block is placed (m)
 POSITION_TOL = 2e-3
 YAW_TOL = math.radians(1.0)
-FOUR = enumerate_structures(4)
+@cache
+def _four():  # built by a test, not at import
+    return enumerate_structures(4)
+
+
 FIVE_SAMPLE = 3  # 5-block structures drawn (seeded) from the 5-block enumeration
 
 
@@ -50,7 +55,7 @@ def _five() -> list[tuple[tuple[int, int, int], ...]]:
 
 
 def test_there_are_fifteen_four_block_structures() -> None:
-    assert len(FOUR) == 15
+    assert len(_four()) == 15
 
 
 def _build(world: World, planner: PickPlace, shape: tuple[tuple[int, int, int], ...],
@@ -91,11 +96,11 @@ def _build(world: World, planner: PickPlace, shape: tuple[tuple[int, int, int], 
     assert all(w.number == 0 for w in world.data.warning)
 
 
-@pytest.mark.parametrize("index", range(len(FOUR)))
+@pytest.mark.parametrize("index", range(len(_four())))
 def test_robot_builds_every_four_block_structure(
     world: World, planner: PickPlace, index: int
 ) -> None:
-    _build(world, planner, FOUR[index], seed=100 + index)
+    _build(world, planner, _four()[index], seed=100 + index)
 
 
 @pytest.mark.parametrize("shape", _five(), ids=lambda s: "-".join("".join(map(str, c)) for c in s))

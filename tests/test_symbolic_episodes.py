@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cache
 
 import pytest
 
@@ -11,14 +12,19 @@ from scenarios.sweeps.cells import cells
 from scenarios.sweeps.grid import sweep
 from scenarios.symbolic import prior_for, run_episode
 
-UP = parse_state("up")
+
+@cache
+def _up():  # built by a test, not at import
+    return parse_state("up")
+
+
 
 
 @pytest.mark.parametrize("b", [0.05, 0.2, 0.3])
 def test_from_up_ioc_builds_l_and_ppbr_builds_t_below_a_third(b):
     prior = {"T": b, "L": 1 - b}
-    ioc = run_episode(("T", "L"), "T", prior, "h2", "ioc", seed=1, start=UP)
-    pp = run_episode(("T", "L"), "T", prior, "h2", "ppbr", seed=1, start=UP)
+    ioc = run_episode(("T", "L"), "T", prior, "h2", "ioc", seed=1, start=_up())
+    pp = run_episode(("T", "L"), "T", prior, "h2", "ppbr", seed=1, start=_up())
     assert ioc.built_goal == "L" and not ioc.success
     assert pp.built_goal == "T" and pp.success and pp.final_state == goal("T")
     assert [s.actor for s in pp.steps] == ["human", "robot"]
@@ -53,7 +59,7 @@ def test_ppbr_succeeds_at_every_prior_with_a_pedagogic_human_and_ioc_fails_for_t
 
 
 def test_cross_play_literal_human_from_up():
-    rows = sweep(cells([("T", "L")], [0.2], ["h0", "h2"], ["ioc", "ppbr"], 40, seed=0, start=UP))
+    rows = sweep(cells([("T", "L")], [0.2], ["h0", "h2"], ["ioc", "ppbr"], 40, seed=0, start=_up()))
     by = {(r["true_goal"], r["human"], r["robot"]): r["success_rate"] for r in rows}
     assert by[("L", "h2", "ppbr")] == 1.0
     # a literal L-human places `side` half the time; PPBR reads it as T
@@ -96,11 +102,13 @@ def test_prior_for_splits_the_rest_equally():
 
 def test_finite_beta_pedagogic_human_still_teaches_ppbr_from_up():
     wins = sum(
-        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=s, start=UP, beta_h=5.0).success
+        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ppbr", seed=s, start=_up(),
+                    beta_h=5.0).success
         for s in range(40)
     )
     ioc = sum(
-        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ioc", seed=s, start=UP, beta_h=5.0).success
+        run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ioc", seed=s, start=_up(),
+                    beta_h=5.0).success
         for s in range(40)
     )
     assert wins >= 36 and ioc <= 4
@@ -115,4 +123,4 @@ def test_robot_prefer_reaches_the_papers_partial_up_from_the_empty_table():
     assert all(by[(g, p, "ppbr")] == 1.0 for g in ("T", "L") for p in priors)
     result = run_episode(("T", "L"), "T", [0.2, 0.8], "h2", "ioc", seed=4, robot_options=prefer)
     assert [s.action for s in result.steps[:2]] == ["place", "up"]
-    assert result.steps[1].state_after == UP and result.built_goal == "L"
+    assert result.steps[1].state_after == _up() and result.built_goal == "L"
