@@ -111,7 +111,7 @@ class AssistanceGame:
 
     def with_prior(self, prior: Sequence[float] | np.ndarray) -> AssistanceGame:
         """The same game at another prior b (validated like a new game)."""
-        return dataclasses.replace(self, prior=np.asarray(prior, dtype=float))
+        return dataclasses.replace(self, prior=_frozen_array(prior, "prior"))
 
     def goal_index(self, goal: str) -> int:
         """Index of a goal label."""
