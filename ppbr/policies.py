@@ -363,7 +363,8 @@ def make_robot(
         belief = dict(zip(names, prior_vector(prior, names), strict=True))
     except GoalError as exc:
         raise PolicyError(str(exc)) from None
-    if any(p < 0 for p in belief.values()) or abs(sum(belief.values()) - 1.0) > 1e-9:
+    # Written as "not (ok)" so that a NaN entry, for which every comparison is false, fails.
+    if not all(p >= 0 for p in belief.values()) or not abs(sum(belief.values()) - 1.0) <= 1e-9:
         raise PolicyError(f"prior {belief} is not a distribution")
     if name not in ROBOTS:
         raise PolicyError(f"unknown robot model {name!r}; choose from {', '.join(ROBOTS)}")

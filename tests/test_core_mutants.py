@@ -368,6 +368,10 @@ def test_robot_prior_errors_carry_the_goal_error_and_a_point_mass_is_a_prior() -
         make_robot("ioc", GOALS, [0.5, 0.5], temperature=3)
     robot = make_robot("ioc", GOALS, [1.0, 0.0])
     assert robot.belief == {"T": 1.0, "L": 0.0}
+    for bad in ([math.nan, 0.5], [math.nan, math.nan], [-0.5, 1.5], [0.5, 0.5 + 1e-8]):
+        with pytest.raises(PolicyError, match="is not a distribution$"):
+            make_robot("ioc", GOALS, bad)
+    make_robot("ioc", GOALS, [0.5, 0.5 + 1e-10])  # within the 1e-9 of a game's prior
 
 
 @pytest.mark.parametrize("name", ["ppbr", "ioc", "prior-only"])
