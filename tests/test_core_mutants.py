@@ -128,6 +128,32 @@ def test_a_sparse_prior_over_one_goal_draws_nothing_more() -> None:
     assert sparse_rng.random(4).tolist() == dense_rng.random(4).tolist()
 
 
+class FixedUniform(np.random.Generator):
+    """A Generator whose uniform draws all equal `value` (its other draws are PCG64's)."""
+
+    value = 0.3
+
+    def random(  # type: ignore[override]
+        self, size: int | None = None, dtype: type = np.float64, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        return np.full(() if size is None else size, self.value)
+
+
+class JustBelow(FixedUniform):
+    value = float(np.nextafter(0.3, 0.0))
+
+
+def test_the_sparse_cut_drops_a_goal_below_0_3_and_keeps_it_at_0_3() -> None:
+    # A goal is dropped when its uniform draw is < 0.3 (probability 0.3 each): at exactly
+    # 0.3 all three keep their Dirichlet weight; one ulp below, all are dropped and a single
+    # goal gets the whole prior back.
+    kept = random_game(FixedUniform(np.random.PCG64(0)), 3, 2, 2, sparse_prior=True).prior
+    dense = random_game(np.random.default_rng(0), 3, 2, 2).prior
+    assert kept.tolist() == dense.tolist() and np.all(kept > 0)
+    dropped = random_game(JustBelow(np.random.PCG64(0)), 3, 2, 2, sparse_prior=True).prior
+    assert sorted(dropped.tolist()) == [0.0, 0.0, 1.0]
+
+
 # ------------------------------------------------------------------ ppbr.paper_game, ppbr.game
 
 
@@ -175,9 +201,9 @@ def _reader_game() -> AssistanceGame:
         goals=("a", "b"),
         human_actions=("x", "y"),
         robot_actions=(("p", "q"), ("p", "q")),
-        q_team=[[[1.0, 0.0], [0.6, 0.6]], [[0.0, 1.0], [0.6, 0.6]]],
-        q_h0=[[1.0, 0.0], [0.0, 1.0]],
-        prior=[0.5, 0.5],
+        q_team=np.array([[[1.0, 0.0], [0.6, 0.6]], [[0.0, 1.0], [0.6, 0.6]]]),
+        q_h0=np.array([[1.0, 0.0], [0.0, 1.0]]),
+        prior=np.array([0.5, 0.5]),
     )
 
 
@@ -220,9 +246,9 @@ def _one_step_game(follow_up: float) -> AssistanceGame:
         goals=("a", "b"),
         human_actions=("x", "y"),
         robot_actions=(("p",), ("p",)),
-        q_team=[[[follow_up], [1.0]], [[0.0], [1.0]]],
-        q_h0=[[0.0, 0.0], [0.0, 0.0]],
-        prior=[0.5, 0.5],
+        q_team=np.array([[[follow_up], [1.0]], [[0.0], [1.0]]]),
+        q_h0=np.zeros((2, 2)),
+        prior=np.array([0.5, 0.5]),
     )
 
 
