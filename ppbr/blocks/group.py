@@ -53,7 +53,10 @@ def normalise(cells: Iterable[Cell]) -> Canonical:
 def canonical(cells: Iterable[Iterable[int]]) -> Canonical:
     """The canonical form: min over the 4 rotations of the normalised sorted tuple."""
     if type(cells) is tuple:  # states are tuples: the episode loop asks for the same ones often
-        return _canonical_tuple(cells)
+        try:
+            return _canonical_tuple(cells)
+        except TypeError:  # unhashable cells (a tuple of lists): validate without the memo
+            pass
     return _canonical(as_structure(cells))
 
 
