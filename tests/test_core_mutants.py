@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from functools import cache
 
 import numpy as np
 import pytest
 
 from ppbr.analysis import advantage, leverage_map, optimal_sets, ppbr, zero_cost_pedagogy
-from ppbr.blocks import Action, action_by_label, actions, build_game, parse_state
+from ppbr.blocks import Action, Canonical, action_by_label, actions, build_game, parse_state
 from ppbr.errors import BetaError, GameError
 from ppbr.game import AssistanceGame
 from ppbr.logspace import boltzmann_posterior, off_model_mask
@@ -32,9 +33,21 @@ from ppbr.random_game import random_game
 from ppbr.report import _by_action
 
 GOALS = ("T", "L")
-UP = parse_state("up")  # a column of two: A(s) = (side, up)
-SIDE = parse_state("side")  # two blocks side by side
-BAR = parse_state("0,0,0;1,0,0;2,0,0")  # three in a row: one block from T or L
+@cache
+def _up() -> Canonical:  # a column of two: A(s) = (side, up); built by a test, not at import
+    return parse_state("up")
+
+
+@cache
+def _side() -> Canonical:  # two blocks side by side; built by a test, not at import
+    return parse_state("side")
+
+
+@cache
+def _bar() -> Canonical:  # three in a row, one block from T or L; built by a test
+    return parse_state("0,0,0;1,0,0;2,0,0")
+
+
 
 
 def sigma(z: float) -> float:
@@ -358,7 +371,7 @@ def test_a_scripted_action_that_is_not_available_lists_the_ones_that_are() -> No
     # would hang): A(s) = (side, up).
     human = make_human("scripted", GOALS, "T", script=["jump"])
     with pytest.raises(PolicyError, match=r"'jump' is not available at .*: \['side', 'up'\]$"):
-        human.act(UP, {}, np.random.default_rng(0))
+        human.act(_up(), {}, np.random.default_rng(0))
 
 
 def test_a_draw_of_zero_never_picks_an_action_of_probability_zero() -> None:
@@ -366,9 +379,9 @@ def test_a_draw_of_zero_never_picks_an_action_of_probability_zero() -> None:
     # 2(1 − y) > 2(1 − x) = Q^H2(side; L) since x > y whenever R1 believes T at all. A(s) is
     # (side, up), so the policy row is (0, 1) and a uniform draw of exactly 0 must give `up`.
     human = make_human("h2", GOALS, "L")
-    assert human.act(UP, {"T": 0.2, "L": 0.8}, Draws(0.0)).label == "up"
+    assert human.act(_up(), {"T": 0.2, "L": 0.8}, Draws(0.0)).label == "up"
     # At the top of the range (1.0: outside [0, 1), but no source must index past the row).
-    assert human.act(UP, {"T": 0.2, "L": 0.8}, Draws(1.0)).label == "up"
+    assert human.act(_up(), {"T": 0.2, "L": 0.8}, Draws(1.0)).label == "up"
 
 
 def test_a_noisy_human_with_epsilon_zero_is_never_noisy() -> None:
@@ -376,11 +389,11 @@ def test_a_noisy_human_with_epsilon_zero_is_never_noisy() -> None:
     # `side`, the first of A(s)), but H2, which plays `up` under L (previous test).
     human = make_human("noisy", GOALS, "L", epsilon=0.0)
     draws = Draws(0.0, 0.0)
-    assert human.act(UP, {"T": 0.2, "L": 0.8}, draws).label == "up"
+    assert human.act(_up(), {"T": 0.2, "L": 0.8}, draws).label == "up"
     assert draws.calls == 2
     # ε = 1 on the same draws is the uniform move.
     noisy = make_human("noisy", GOALS, "L", epsilon=1.0)
-    assert noisy.act(UP, {"T": 0.2, "L": 0.8}, Draws(0.0, 0.0)).label == "side"
+    assert noisy.act(_up(), {"T": 0.2, "L": 0.8}, Draws(0.0, 0.0)).label == "side"
 
 
 # ------------------------------------------------------------------ ppbr.policies: robots
@@ -411,9 +424,9 @@ def test_only_the_oracle_is_told_the_true_goal(name: str) -> None:
 def test_a_level_robot_abstains_on_an_off_model_action_by_default() -> None:
     # At `side`, side@corner (three blocks in an L on the table) is part of neither T (whose
     # table cells are a straight bar) nor L (two table cells): off-model for every level.
-    corner = action_by_label(SIDE, "side@corner")
+    corner = action_by_label(_side(), "side@corner")
     robot = LevelRobot("ppbr", GOALS, {"T": 0.5, "L": 0.5}, ModelParams())
-    decision = robot.respond(SIDE, corner, np.random.default_rng(0))
+    decision = robot.respond(_side(), corner, np.random.default_rng(0))
     assert decision.action is None and decision.off_model
 
 
@@ -421,21 +434,21 @@ OFF = "optimal for no goal in the belief's support"
 
 
 def test_the_reasons_name_the_level_that_flags_the_action() -> None:
-    corner = action_by_label(SIDE, "side@corner")
+    corner = action_by_label(_side(), "side@corner")
     rng = np.random.default_rng(0)
     # At β^H = inf (Algorithm 1, separable here: side@inline for T, up for L) side@corner has
     # no goal under L^-1, and H2 plays it for no goal.
-    assert ppbr(build_game(GOALS, SIDE, [0.5, 0.5]), 1.0).action_separable
-    at_inf = make_robot("ppbr", GOALS, [0.5, 0.5]).respond(SIDE, corner, rng)
+    assert ppbr(build_game(GOALS, _side(), [0.5, 0.5]), 1.0).action_separable
+    at_inf = make_robot("ppbr", GOALS, [0.5, 0.5]).respond(_side(), corner, rng)
     assert at_inf.reason == f"abstain: 'side@corner' is off-model for H2: {OFF}"
-    finite = make_robot("ppbr", GOALS, [0.5, 0.5], beta_h=2.0).respond(SIDE, corner, rng)
+    finite = make_robot("ppbr", GOALS, [0.5, 0.5], beta_h=2.0).respond(_side(), corner, rng)
     assert finite.reason == f"abstain: 'side@corner' is off-model for R3: {OFF}"
-    ignore = make_robot("prior-only", GOALS, [0.5, 0.5]).respond(SIDE, corner, rng)
+    ignore = make_robot("prior-only", GOALS, [0.5, 0.5]).respond(_side(), corner, rng)
     assert ignore.reason == "prior-only: ignores the human"
 
 
 def _bar_action(label: str) -> Action:
-    return action_by_label(BAR, label)
+    return action_by_label(_bar(), label)
 
 
 def test_the_last_block_reports_both_posteriors_and_the_flag() -> None:
@@ -445,7 +458,7 @@ def test_the_last_block_reports_both_posteriors_and_the_flag() -> None:
     # A*(T) = {up@middle}, A*(L) = {up@end, up@middle}. Lemma 2 after up@middle at b = 1/2:
     # (1/2 / 1) : (1/2 / 2) = 2/3 : 1/3, for R1 and R3 alike; both goals score it +1.
     robot = make_robot("ppbr", GOALS, [0.5, 0.5])
-    decision = robot.respond(BAR, _bar_action("up@middle"), np.random.default_rng(0))
+    decision = robot.respond(_bar(), _bar_action("up@middle"), np.random.default_rng(0))
     want = {"T": 2 / 3, "L": 1 / 3}
     assert decision.action is None
     assert decision.r1_posterior == pytest.approx(want, abs=1e-12)
@@ -456,7 +469,7 @@ def test_the_last_block_reports_both_posteriors_and_the_flag() -> None:
     # up@middle is H2-optimal for both goals: the game is not action-separable.
     assert decision.reason == "R3 (not action-separable) update on 'up@middle'; goal size reached"
     after_end = make_robot("ppbr", GOALS, [0.5, 0.5]).respond(
-        BAR, _bar_action("up@end"), np.random.default_rng(0)
+        _bar(), _bar_action("up@end"), np.random.default_rng(0)
     )
     assert after_end.reason == "R3 (not action-separable) update on 'up@end'; goal size reached"
     assert after_end.belief == pytest.approx({"T": 0.0, "L": 1.0}, abs=1e-12)
@@ -465,7 +478,7 @@ def test_the_last_block_reports_both_posteriors_and_the_flag() -> None:
 def test_an_illegal_placement_leaves_every_belief_at_the_prior() -> None:
     robot = make_robot("ppbr", GOALS, [0.3, 0.7])
     far = Action("teleport", parse_state("0,0,0;0,0,1;0,0,2;0,0,3"))
-    decision = robot.respond(UP, far, np.random.default_rng(0))
+    decision = robot.respond(_up(), far, np.random.default_rng(0))
     prior = {"T": 0.3, "L": 0.7}
     assert decision.r1_posterior == prior and decision.r3_posterior == prior
     assert decision.belief == prior and robot.belief == prior
@@ -476,12 +489,13 @@ def test_prefer_changes_nothing_without_a_tie() -> None:
     # After `side` at `up` with b(T) = 0.2, PPBR is sure of T and completing T is the unique
     # best move. Preferring that very move must neither change it nor skip the draw the robot
     # makes without a preference: seeded episodes share one generator with the human.
-    side = action_by_label(UP, "side")
+    side = action_by_label(_up(), "side")
     t_shape = parse_state("0,0,0;1,0,0;2,0,0;1,0,1")
     best = next(a.label for a in actions(side.successor) if a.successor == t_shape)
     plain_rng, prefer_rng = np.random.default_rng(3), np.random.default_rng(3)
-    plain = make_robot("ppbr", GOALS, [0.2, 0.8]).respond(UP, side, plain_rng)
-    preferring = make_robot("ppbr", GOALS, [0.2, 0.8], prefer=(best,)).respond(UP, side, prefer_rng)
+    plain = make_robot("ppbr", GOALS, [0.2, 0.8]).respond(_up(), side, plain_rng)
+    preferring = make_robot("ppbr", GOALS, [0.2, 0.8], prefer=(best,)).respond(
+        _up(), side, prefer_rng)
     assert plain.action == preferring.action and plain.action is not None
     assert plain.action.successor == t_shape
     assert plain_rng.random() == prefer_rng.random()
