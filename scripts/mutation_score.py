@@ -1,7 +1,9 @@
 """Print the mutation score per module from mutmut's results in mutants/ (see docs/TESTING.md).
 
-Killed = killed + timeout + caught by type check; the score is killed / (killed + survived +
-no tests): a mutant that no test runs counts against the score like a survivor.
+Killed = killed + timeout + caught by type check, and the "suspicious" mutants that
+scripts/mutation_suspicious.py found to fail the fast suite (mutants/suspicious-verdicts.json);
+the score is killed / (killed + survived + no tests): a mutant that no test runs counts against
+the score like a survivor. Suspicious mutants not settled that way stay under "other".
 """
 
 from __future__ import annotations
@@ -13,19 +15,28 @@ from pathlib import Path
 
 from mutmut.stats import status_by_exit_code
 
-KILLED = {"killed", "timeout", "caught by type check"}
+SETTLED = "suspicious, the suite fails"
+KILLED = {"killed", "timeout", "caught by type check", SETTLED}
 LIVE = {"survived", "no tests"}
 
 
 def module_counts(mutants: Path) -> dict[str, Counter[str]]:
     """Module name -> Counter of mutant statuses."""
+    verdicts_file = mutants / "suspicious-verdicts.json"
+    verdicts = json.loads(verdicts_file.read_text()) if verdicts_file.exists() else {}
     counts: dict[str, Counter[str]] = {}
     for meta in sorted(mutants.rglob("*.py.meta")):
         results = json.loads(meta.read_text())["exit_code_by_key"]
         if not results:
             continue
         module = ".".join(meta.relative_to(mutants).with_suffix("").with_suffix("").parts)
-        counts[module] = Counter(status_by_exit_code[code] for code in results.values())
+        statuses: Counter[str] = Counter()
+        for name, code in results.items():
+            status = status_by_exit_code[code]
+            if status == "suspicious" and verdicts.get(name, {}).get("killed"):
+                status = SETTLED
+            statuses[status] += 1
+        counts[module] = statuses
     return counts
 
 
