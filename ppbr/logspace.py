@@ -104,7 +104,10 @@ def boltzmann_posterior(
 
 
 def regret(values: np.ndarray, atol: float = ATOL) -> np.ndarray:
-    """max_a v[θ] − v[θ, a] per row, with values inside the argmax tolerance set to 0."""
+    """max_a v[θ] − v[θ, a] per row of a (goals, actions) table, with values inside the
+    argmax tolerance set to 0."""
+    if np.ndim(values) != 2:
+        raise ValueError(f"regret needs a (goals, actions) table, got shape {np.shape(values)}")
     gap = values.max(axis=1, keepdims=True) - values
     return np.where(argmax_mask(values, axis=1, atol=atol), 0.0, gap)
 

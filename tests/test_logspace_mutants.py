@@ -108,3 +108,11 @@ def test_limit_posterior_weighs_subnormal_priors_by_their_argmax_sets_per_action
     got = boltzmann_posterior(np.array([1.0, SUB, SUB]), values, math.inf)
     assert got[1].tolist() == pytest.approx([0.0, 2 / 3, 1 / 3], rel=1e-12, abs=0)
     assert got[0].tolist() == pytest.approx([1.0, 0.0, 0.0], rel=0, abs=SUB)
+
+
+@pytest.mark.parametrize("shape", [(3,), (2, 2, 2), ()])
+def test_regret_refuses_anything_but_a_table(shape: tuple[int, ...]) -> None:
+    """Regret is per row of a (goals, actions) table; a vector or a 3-D array is refused."""
+    with pytest.raises(ValueError, match=r"^regret needs a \(goals, actions\) table, got shape "):
+        regret(np.zeros(shape))
+    assert regret(np.zeros((1, 1))).shape == (1, 1)
