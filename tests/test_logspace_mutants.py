@@ -9,6 +9,7 @@ boltzmann_posterior's docstring): weights b(θ)/|A*(θ)| on the goals in supp(b)
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -113,6 +114,7 @@ def test_limit_posterior_weighs_subnormal_priors_by_their_argmax_sets_per_action
 @pytest.mark.parametrize("shape", [(3,), (2, 2, 2), ()])
 def test_regret_refuses_anything_but_a_table(shape: tuple[int, ...]) -> None:
     """Regret is per row of a (goals, actions) table; a vector or a 3-D array is refused."""
-    with pytest.raises(ValueError, match=r"^regret needs a \(goals, actions\) table, got shape "):
+    message = rf"^regret needs a \(goals, actions\) table, got shape {re.escape(str(shape))}$"
+    with pytest.raises(ValueError, match=message):
         regret(np.zeros(shape))
     assert regret(np.zeros((1, 1))).shape == (1, 1)
