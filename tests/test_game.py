@@ -6,25 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from game_fixtures import make
 
 from ppbr.errors import BetaError, ConventionError, GameError, LabelError
-from ppbr.game import AssistanceGame
 from ppbr.levels import h2_values, r1_posterior
 from ppbr.logspace import argmax_mask, boltzmann_posterior, check_beta, off_model_mask, softmax
 from ppbr.paper_game import paper_game
-
-
-def make(**changes: object) -> AssistanceGame:
-    fields: dict[str, object] = dict(
-        goals=("a", "b"),
-        human_actions=("x", "y"),
-        robot_actions=(("p", "q"), ("p",)),
-        q_team=[[[1.0, 0.0], [2.0, -math.inf]], [[0.0, 1.0], [0.5, -math.inf]]],
-        q_h0=[[1.0, 0.0], [0.0, 1.0]],
-        prior=[0.25, 0.75],
-    )
-    fields.update(changes)
-    return AssistanceGame(**fields)  # type: ignore[arg-type]
 
 
 def test_valid_game_is_frozen_and_read_only() -> None:

@@ -1,4 +1,4 @@
-"""AssistanceGame validation: second-round mutants (issue 14, /work/mutation/game-levels.md).
+"""AssistanceGame validation: second-round mutants (issue 14, docs/MUTANTS.md).
 
 Bad labels must raise GameError naming the bad field (anchored messages); the labels a
 game is given as lists must be stored as the validated tuples; edge cases that are valid
@@ -10,23 +10,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from game_fixtures import make
 
 from ppbr.errors import GameError
 from ppbr.game import PRIOR_ATOL, AssistanceGame
-
-
-def make(**changes: object) -> AssistanceGame:
-    """Two goals, two human actions; 'y' has one robot action (the second is a -inf pad)."""
-    fields: dict[str, object] = dict(
-        goals=("a", "b"),
-        human_actions=("x", "y"),
-        robot_actions=(("p", "q"), ("p",)),
-        q_team=[[[1.0, 0.0], [2.0, -math.inf]], [[0.0, 1.0], [0.5, -math.inf]]],
-        q_h0=[[1.0, 0.0], [0.0, 1.0]],
-        prior=[0.25, 0.75],
-    )
-    fields.update(changes)
-    return AssistanceGame(**fields)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(
