@@ -67,15 +67,10 @@ class Mover:
         targets = path.sample(times[: steps + 1])
         leads = targets[1:] + self.lead * (targets[1:] - targets[:-1]) / dt
         actuators = self.index.actuators
-        if self.control_steps == 1:
-            start = time.perf_counter()
-            self.world.drive(actuators, leads[:steps])
-            self.physics_wall += time.perf_counter() - start
-            self.physics_sim += steps * self._timestep
-        else:
-            for k in range(steps):
-                ctrl[actuators] = leads[k]
-                self._step(self.control_steps)
+        start = time.perf_counter()
+        self.world.drive(actuators, leads[:steps], self.control_steps)
+        self.physics_wall += time.perf_counter() - start
+        self.physics_sim += steps * self.control_steps * self._timestep
         ctrl[actuators] = path.end
 
     def wait(self, seconds: float) -> None:

@@ -299,17 +299,19 @@ class World:
                     if self.steps % item.every == 0:
                         item.fn(self)
 
-    def drive(self, actuators: np.ndarray, targets: np.ndarray) -> None:
-        """One physics step per row of `targets` (k, len(actuators)), the row written to
-        those actuators' controls before its step: a servo path sampled at the physics rate.
-        Listeners are called at their steps, as by `step`."""
+    def drive(self, actuators: np.ndarray, targets: np.ndarray, steps_per_row: int = 1) -> None:
+        """`steps_per_row` physics steps per row of `targets` (k, len(actuators)), the row
+        written to those actuators' controls first: a servo path sampled at the physics rate
+        (or every few steps). Listeners are called at their steps, as by `step`."""
         ids = np.asarray(actuators, dtype=int)
         contiguous = len(ids) > 0 and bool(np.all(np.diff(ids) == 1))
         index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids  # a slice is cheaper
         ctrl, model, data, step = self.data.ctrl, self.model, self.data, mujoco.mj_step
         for row in targets:
             ctrl[index] = row
-            if self.steps + 1 < self._next_due:  # `step`'s fast path, inlined: ~16k calls
+            if steps_per_row != 1:
+                self.step(steps_per_row)
+            elif self.steps + 1 < self._next_due:  # `step`'s fast path, inlined: ~16k calls
                 step(model, data)
                 self.steps += 1
             else:

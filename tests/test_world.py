@@ -174,3 +174,18 @@ def test_drive_is_a_step_per_row_with_listeners_at_their_steps() -> None:
     assert seen_a == seen_b == [4, 8, 12, 16, 20, 24]
     assert a.steps == b.steps == 25
     np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+
+
+def test_drive_holds_each_row_for_steps_per_row() -> None:
+    """With steps_per_row = 3 each row is held for three steps, as writing it and step(3)."""
+    from planner.arm import ArmIndex
+
+    a, b = World.load(), World.load()
+    actuators = ArmIndex.of(a.model).actuators
+    rows = a.data.ctrl[actuators] + np.linspace(0.0, 0.1, 6)[:, None]
+    a.drive(actuators, rows, 3)
+    for row in rows:
+        b.data.ctrl[actuators] = row
+        b.step(3)
+    assert a.steps == b.steps == 18
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
