@@ -5,7 +5,7 @@
 
     Attached at the arm's flange site by sim/scene.py (World.load(gripper="jaws"), the
     default); it also loads on its own, fixed to the world. Physics options are the scene's:
-    the friction grasp wants what scene.xml sets (2 ms, elliptic cones, impratio 10,
+    the friction grasp wants what scene.xml sets (3 ms, elliptic cones, impratio 10,
     noslip_iterations 3; measurements there).
   -->
   <compiler angle="radian" autolimits="true"/>

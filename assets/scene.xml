@@ -11,8 +11,14 @@
     - sleep enabled: resting cubes leave the pipeline. CPU real-time factor 32-42 with it,
       8 without (same placement errors, 0.13 mm median either way). Contacts and the hand's
       weld wake sleeping cubes (MuJoCo docs, "Sleeping islands").
-    - timestep 2 ms, as arm.xml asks for its friction grasps. The hand alone would also place
-      within 0.7 mm at 4-5 ms (neighbours move 0.05 mm), so 2 ms is for the robot.
+    - timestep 3 ms. `ppbr-sim place --trials 20` (jaws, 54 robot placements): median / max
+      error 0.22 / 0.66 mm at 2 ms, 0.17 / 0.66 mm at 3 ms, 0.19 / 0.87 mm at 4 ms; the vacuum
+      cup (suction.xml) places as well at 3 ms as at 2 ms with its softer solimp. The
+      corrigibility episode's physics took 0.36 s at 2 ms and 0.25 s at 3 ms (a third fewer
+      steps). The hand alone would also place within 0.7 mm at 4-5 ms
+      (neighbours move 0.05 mm). At 3 ms MuJoCo raises contact time constants below two
+      timesteps (the pads' 4 ms, the cubes' 5 ms) to 6 ms
+      (the cubes' stack below).
     - Newton solver: CG left stacked cubes 13-35 mm off and knocked one off the table.
       Newton needs few iterations here (5 gave identical results); 20 is a cap.
     - elliptic cones with impratio 10, as NOTES.md and arm.xml ask for friction grasps
@@ -22,16 +28,18 @@
       5.2 mm down the pads (and 3.6 mm across them) over a lift, a 0.5 m transport and three
       10 cm up-and-down moves; with it, 1.7 mm and 0.4 mm (the planner's pre-release
       correction removes the rest). With impratio 50 (and no noslip) the pads lost the cube
-      in the first lift. The noslip pass costs a quarter of mj_step's time over an episode
-      (the corrigibility episode: 0.57 s of physics with it on throughout, 0.43 s off), so
+      in the first lift. The noslip pass cost a quarter of mj_step's time over the
+      corrigibility episode (0.57 s of physics with it on throughout, 0.43 s off), so
       sim.world.World runs it only while the arm grips a cube (World.hold_by_friction); the
-      episode's placement errors are the same to 1 um (0.110 / 0.155 mm).
+      episode's placement errors are the same to 1 um (0.110 / 0.155 mm). (All at the 2 ms
+      step. At 3 ms, noslip off while gripping: place median / max 0.37 / 1.46 mm, against
+      0.17 / 0.66 mm with it.)
   -->
   <include file="arm.xml"/>
 
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.002" integrator="implicitfast" solver="Newton" iterations="20"
+  <option timestep="0.003" integrator="implicitfast" solver="Newton" iterations="20"
           ls_iterations="20" cone="elliptic" impratio="10" noslip_iterations="3">
     <flag sleep="enable"/>
   </option>
@@ -74,9 +82,10 @@
         A 0.1 kg cube on the 5 cm lattice. Its box is 49.8 mm: with exactly 50 mm, a cube
         lowered into the cell beside another one touches it at zero distance and pushed it
         by 1.4-9.6 mm and up to 10 degrees (measured with the hand); with a 0.2 mm
-        clearance neighbours move less than 0.05 mm. solref 0.005 (above 2 timesteps)
-        stiffens the contact: the top of a stack of three rests 0.61 mm below its lattice
-        point (0.5 mm of it from the clearance) against 1.03 mm with the default 0.02.
+        clearance neighbours move less than 0.05 mm. solref 0.005 stiffens the contact (MuJoCo
+        makes it 6 ms at the 3 ms step): the top of a stack of three rests 0.63 mm below its
+        lattice point (0.5 mm of it from the clearance; 0.62 mm at the 2 ms step) against
+        1.03 mm with the default 0.02 (measured at 2 ms).
         condim 4 adds torsional friction, so that a cube resists spinning on another.
       -->
       <geom type="box" size="0.0249 0.0249 0.0249" mass="0.1" condim="4"

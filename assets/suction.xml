@@ -23,13 +23,18 @@
         the pad at the layer's edge, bounced out of it and was lost in the lift.)
         condim 4 with friction 1: the cube neither slides nor spins on the cup while the arm
         turns and carries it (the adhesion presses it on with the actuator's force).
-        Measured with the planner (500 Hz servo targets, planner/motion.py): a 10 cm lift at
-        0.1 m/s left the cube within 0.12 mm of the cup; a 0.36 m transport at 0.25 m/s slid
-        it 2.4 mm (gain 20) and 3.2 mm (gain 10), which the pre-release correction removes.
+        Measured with the planner (500 Hz servo targets, planner/motion.py, at the 2 ms step
+        the scene had then): a 10 cm lift at 0.1 m/s left the cube within 0.12 mm of the cup; a
+        0.36 m transport at 0.25 m/s slid it 2.4 mm (gain 20) and 3.2 mm (gain 10), which the
+        pre-release correction removes.
+        solimp 0.9 0.95 (softer than the pads' 0.95 0.99): at the scene's 3 ms step the stiffer
+        cup let the cube go in transport in 5 of 5 `ppbr-sim place --gripper suction` trials;
+        with 0.9 0.95 all 20 trials succeed, median / max error 0.15 / 0.88 mm, as at 2 ms with
+        0.95 0.99 (0.15 / 0.87 mm).
       -->
       <default class="cup">
         <geom type="box" condim="4" friction="1 0.01 0.0001" margin="0" gap="0.003"
-              solref="0.004 1" solimp="0.95 0.99 0.001" rgba="0.15 0.5 0.85 1"/>
+              solref="0.004 1" solimp="0.9 0.95 0.001" rgba="0.15 0.5 0.85 1"/>
       </default>
     </default>
   </default>

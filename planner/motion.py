@@ -10,7 +10,8 @@ from planner.arm import ArmIndex
 from planner.trajectory import JointPath
 from sim.world import World
 
-# Physics steps per servo-target update along a path: every step (500 Hz at the scene's 2 ms).
+# Physics steps per servo-target update along a path: every step (333 Hz at the scene's 3 ms;
+# the figures below were measured at the 2 ms step the scene had then).
 # At 100 Hz (5 steps) each target step jolts the tool (kp times the step):
 # - the jaws' fingers rattled in their difference mode (held only by the soft finger
 #   coupling) by up to 10.6 mm during the set-down, and the cube was left 5.8 mm off its

@@ -57,7 +57,7 @@ def _turn_text(actor: str, label: str | None) -> str:
 
 DEFAULT_RECORD_HZ = 60.0
 """Body poses in the recording per simulated second (smooth in the viewer at a 30th of the
-rows of every 2 ms physics step)."""
+rows of every 3 ms physics step: a sample every 6 steps, 55.6 Hz)."""
 CAMERA_IMAGE_HZ = 2.0
 """Camera images per simulated second, taken from the video's frames when a video is made
 (a recording alone has no camera view: its own offscreen renderer cost about half a bare

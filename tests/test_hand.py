@@ -11,9 +11,10 @@ from sim.layout import TABLE_Z, WORKSPACE
 from sim.perception import LatticeFrame
 from sim.world import World
 
-# What the hand achieves, measured (issue 14): at most 0.61 mm over 300 placements, 0.37 mm
-# and a yaw error below 1e-11 degrees over the 150 of CELLS at seeds 0-24, neighbours moved
-# at most 0.025 mm. The bounds leave room for physics noise, not for a hand that misses.
+# What the hand achieves, measured (issue 14, 2 ms step): at most 0.61 mm over 300 placements,
+# 0.37 mm and a yaw error below 1e-4 degrees over the 150 of CELLS at seeds 0-24, neighbours
+# moved at most 0.025 mm; at the 3 ms step the 150 give 0.37 mm and 0.026 mm.
+# The bounds leave room for physics noise, not for a hand that misses.
 POSITION_TOL = 1e-3
 YAW_TOL_DEG = 0.1
 NEIGHBOUR_TOL = 2e-4

@@ -223,7 +223,7 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
                  if name in ("step", "sim_time", "log_time", "log_tick")}
     assert timelines == {"sim_time", "log_time"}  # the SDK adds log_time
     # poses from t = 0, at most at the 60 Hz rate, and the hand's among them
-    samples = result.sim_seconds * 62.5  # the rate the 2 ms physics step allows
+    samples = result.sim_seconds * 60  # 55.6 Hz: a sample every 6 steps of 3 ms
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
         times, _ = _column(chunks, f"/world/bodies/{body}", "Transform3D:translation")
         assert times[0] == 0.0 and 1 < len(times) <= samples + 2

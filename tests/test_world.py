@@ -122,9 +122,9 @@ def test_loaded_worlds_have_their_own_models() -> None:
     assert first.model is not second.model
     first.model.opt.timestep = 0.004
     first.hold_by_friction(True)
-    assert second.timestep == 0.002
+    assert second.timestep == 0.003
     assert not second.holding_by_friction
-    assert World.load().timestep == 0.002
+    assert World.load().timestep == 0.003
 
 
 def test_load_recompiles_a_changed_scene(tmp_path) -> None:
@@ -137,8 +137,8 @@ def test_load_recompiles_a_changed_scene(tmp_path) -> None:
     for f in ASSETS.glob("*.xml"):
         shutil.copy(f, tmp_path / f.name)
     scene = tmp_path / "scene.xml"
-    assert World.load(scene).timestep == 0.002
-    scene.write_text(scene.read_text().replace('timestep="0.002"', 'timestep="0.001"'))
+    assert World.load(scene).timestep == 0.003
+    scene.write_text(scene.read_text().replace('timestep="0.003"', 'timestep="0.001"'))
     stat = scene.stat()
     os.utime(scene, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000))
     assert World.load(scene).timestep == 0.001

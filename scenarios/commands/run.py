@@ -42,7 +42,7 @@ from sim.layout import GRIPPERS
 
 ROBOT_CHOICES = ROBOTS
 MAX_RECORD_HZ = 1000.0
-"""Above the 500 Hz physics every step is recorded anyway."""
+"""Above the physics rate (333 Hz at 3 ms) every step is recorded anyway."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
