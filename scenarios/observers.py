@@ -89,6 +89,9 @@ class RecordingObserver:
         self.path = Path(path)
         self.tick_hz = tick_hz
         self._frames = frames
+        from scenarios.recording_writer import prestart
+
+        prestart()  # the writer imports Rerun (~0.4 s) while the world is made
         self._recorder: Any = None
         self._physics: Any = None
         self._setup: EpisodeSetup | None = None
@@ -187,8 +190,7 @@ class RecordingObserver:
             f"true goal {s.true_goal}, prior {s.prior}, seed {event.seed}")
         rec.log_beliefs(s.prior, s.prior)
         self._status = ((), {}, rec.log_symbolic({}, self._forms), "")
-        self._log_status()
-        rec.checkpoint(wait=False)  # nothing to lose yet
+        self._log_status()  # no checkpoint: the writer keeps what it was sent if we die
 
     def close(self) -> None:
         if self._recorder is not None:

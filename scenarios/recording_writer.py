@@ -1,0 +1,423 @@
+"""The process that writes .rrd files: every Rerun call of a recording runs here.
+
+The Rerun SDK's Python (building archetypes, converting columns) holds the GIL, and the
+physics loop needs the GIL back after every `mj_step` (which releases it): on a writer thread
+each millisecond of it stalls the physics for as long (measured: a recording cost 1.28x a bare
+episode with the writer thread, 1.04x with its work dropped). So the episode's process sends
+plain data (numpy arrays, strings) through a pipe to one writer process, which keeps one
+`RecordingStream` per open recording (a session) and answers checkpoints and closes.
+
+One writer process serves every recorder of its parent, started with the first one; where a
+process may not have children (a daemonic worker) the same sessions run on a thread instead.
+If the parent dies, the writer reads the end of its pipe, closes every file it holds (a killed
+episode keeps all it sent) and exits; it ignores SIGINT, which the parent handles.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import itertools
+import multiprocessing
+import multiprocessing.connection
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from functools import partial
+from typing import Any
+
+import numpy as np
+
+from scenarios.recording_scene import (
+    BELIEF,
+    BELIEF_MARKERS,
+    BODIES,
+    CHECKPOINT_TIMEOUT_S,
+    POSE_TOL_M,
+    QUAT_TOL,
+    TIMELINE,
+    WORLD,
+    belief_color,
+    default_blueprint,
+    moving_bodies,
+    name_of,
+    scene_shapes,
+    static_world_pose,
+)
+
+PIPE_BYTES = 1 << 20
+"""The pipe's kernel buffer (Linux allows 1 MiB unprivileged): a turn's pose batch (~0.5 MB)
+goes in without waiting for the writer to read."""
+CLOSE_TIMEOUT_S = 120.0
+"""How long `close` waits for the writer to finish a file (it is usually milliseconds)."""
+EXIT_TIMEOUT_S = 5.0
+"""How long the parent waits, at its exit, for the writer to close its files."""
+
+
+LOGGED_KINDS = frozenset({"TextLog", "Scalars", "Boxes3D", "Points3D", "TextDocument", "image"})
+"""The archetypes `Session.log` builds (Rerun class names; "image" is a JPEG-compressed
+Image)."""
+
+
+class WriterError(RuntimeError):
+    """The writer failed on a recording, or exited."""
+
+
+# -- the writer's side ---------------------------------------------------------------------
+
+
+class Session:
+    """One recording: its stream, the bodies' last written pose cells, its row count."""
+
+    def __init__(self, path: str, model: Any, application_id: str, recording_id: str | None,
+                 goals: Sequence[str], true_goal: str | None,
+                 scene_eye: tuple[Sequence[float], Sequence[float]] | None,
+                 camera: bool) -> None:
+        import rerun as rr
+
+        self.rr = rr
+        self.model = model
+        self.goals, self.true_goal = tuple(goals), true_goal
+        self.bodies = moving_bodies(model)
+        self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
+        self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
+        self.rows = 0
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.rec.save(path, default_blueprint=default_blueprint(self.goals, scene_eye, camera))
+        self._log_static_scene()
+
+    def _log_static_scene(self) -> None:
+        rr, rec, model = self.rr, self.rec, self.model
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for shape in scene_shapes(model):
+            rec.log(shape.entity,
+                    rr.Transform3D(translation=shape.pos, quaternion=shape.quat_xyzw),
+                    shape.archetype, static=True)
+        moving = set(self.bodies)
+        for body in range(1, model.nbody):
+            if body in moving:
+                continue
+            pos, quat = static_world_pose(model, body)  # model poses composed upwards
+            rec.log(f"{BODIES}/{name_of(model, 'body', body)}",
+                    rr.Transform3D(translation=pos, quaternion=quat), static=True)
+        for level in ("r1", "r3"):
+            for i, goal in enumerate(self.goals):
+                mark = " (true goal)" if goal == self.true_goal else ""
+                name, color = f"{level.upper()} b({goal}){mark}", belief_color(level, i)
+                rec.log(f"{BELIEF}/{level}/{goal}",
+                        rr.SeriesLines(names=[name], colors=[color], widths=[2.0],
+                                       interpolation_mode="StepAfter"),
+                        rr.SeriesPoints(names=[name], colors=[color],
+                                        markers=[BELIEF_MARKERS[level]], marker_sizes=[4.0]),
+                        static=True)
+
+    def moved(self, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """(rows, bodies): whether each sample is written for each body.
+
+        Poses are compared on a grid of `POSE_TOL_M` (and `QUAT_TOL` for quaternions): a row
+        is written when a body's pose changes grid cell, so the pose the viewer holds is never
+        more than one cell from the true one, and a body at rest writes nothing.
+        """
+        cells = np.concatenate([np.floor(pos / POSE_TOL_M), np.floor(quat / QUAT_TOL)], axis=2)
+        previous = np.concatenate([self.last_cells[None], cells[:-1]], axis=0)
+        self.last_cells = cells[-1]
+        return (cells != previous).any(axis=2)
+
+    def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
+        """A batch of samples (rows, moving bodies, 3 | 4): one ``send_columns`` per body that
+        moved in it."""
+        rr = self.rr
+        moved = self.moved(pos, quat)
+        self.rows += int(moved.sum())
+        for column in np.flatnonzero(moved.any(axis=0)):
+            mask = moved[:, column]
+            self.rec.send_columns(
+                self.entities[column],
+                indexes=[rr.TimeColumn(TIMELINE, duration=times[mask])],
+                columns=rr.Transform3D.columns(
+                    translation=pos[:, column][mask].astype(np.float32, copy=False),
+                    quaternion=quat[:, column][mask][:, [1, 2, 3, 0]].astype(
+                        np.float32, copy=False),  # wxyz -> xyzw
+                ),
+            )
+
+    def log(self, at: float, entity: str, kind: str, payload: dict[str, Any]) -> None:
+        """One archetype on `entity` at `at` seconds, built here from plain data."""
+        rr = self.rr
+        if kind not in LOGGED_KINDS:
+            raise ValueError(f"cannot log {kind!r}: one of {sorted(LOGGED_KINDS)}")
+        if kind == "image":
+            archetype = rr.Image(payload["pixels"]).compress(jpeg_quality=payload["quality"])
+        else:
+            archetype = getattr(rr, kind)(**payload)
+        self.rec.set_time(TIMELINE, duration=at)
+        self.rec.log(entity, archetype)
+
+    def flush(self) -> None:
+        self.rec.flush(timeout_sec=CHECKPOINT_TIMEOUT_S)
+
+    def close(self) -> None:
+        """Write what is left and the file's footer (Rerun's disconnect does both)."""
+        self.rec.disconnect()
+
+
+
+
+def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None]) -> None:
+    """Run messages until the end of the input (`receive` raises EOFError or returns None).
+
+    Messages are tuples `(op, session, *args)`: "open", "poses", "log", "flush" (answered
+    ("flushed", session, n)), "close" (answered ("closed", session, rows, error)). A session
+    whose message failed answers ("failed", session, error) once and drops the rest; at the
+    end of the input every open file is closed.
+    """
+    sessions: dict[int, Session] = {}
+    failed: dict[int, str] = {}
+    while True:
+        try:
+            message = receive()
+        except EOFError:
+            message = None
+        if message is None:
+            break
+        op, sid, *args = message
+        if op == "flush":
+            if sid in sessions and sid not in failed:
+                _run(sessions, failed, sid, reply, lambda s: s.flush())
+            reply(("flushed", sid, args[0]))  # answered even after a failure: nobody waits
+            continue
+        if op == "close":
+            session = sessions.pop(sid, None)
+            if session is not None and sid not in failed:
+                _run({sid: session}, failed, sid, reply, lambda s: s.close(), quiet=True)
+            reply(("closed", sid, session.rows if session else 0, failed.pop(sid, None)))
+            continue
+        if sid in failed:
+            continue
+        if op == "open":
+            try:
+                sessions[sid] = Session(*args)
+            except Exception as exc:  # reported to the recorder; the writer goes on
+                failed[sid] = f"{type(exc).__name__}: {exc}"
+                reply(("failed", sid, failed[sid]))
+        elif op == "poses":
+            _run(sessions, failed, sid, reply, partial(_call, "poses", tuple(args)))
+        elif op == "log":
+            _run(sessions, failed, sid, reply, partial(_call, "log", tuple(args)))
+    for session in sessions.values():
+        with contextlib.suppress(Exception):
+            session.close()
+
+
+def _call(method: str, args: tuple[Any, ...], session: Session) -> None:
+    getattr(session, method)(*args)
+
+
+def _run(sessions: dict[int, Session], failed: dict[int, str], sid: int,
+         reply: Callable[[tuple[Any, ...]], None], job: Callable[[Session], None],
+         quiet: bool = False) -> None:
+    try:
+        job(sessions[sid])
+    except Exception as exc:
+        failed[sid] = f"{type(exc).__name__}: {exc}"
+        if not quiet:
+            reply(("failed", sid, failed[sid]))
+
+
+def main(argv: Sequence[str]) -> None:
+    """The writer process: `python -m scenarios.recording_writer INBOX_FD OUTBOX_FD`."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    inbox = multiprocessing.connection.Connection(int(argv[0]), writable=False)
+    outbox = multiprocessing.connection.Connection(int(argv[1]), readable=False)
+
+    def reply(answer: tuple[Any, ...]) -> None:
+        with contextlib.suppress(OSError):  # the parent is gone: finish the files anyway
+            outbox.send(answer)
+
+    serve(inbox.recv, reply)
+    outbox.close()
+
+
+# -- the recorders' side -------------------------------------------------------------------
+
+
+class Writer:
+    """The parent's end: sends messages, sorts the answers by session."""
+
+    def __init__(self) -> None:
+        self._ids = itertools.count(1)
+        self._answers: dict[int, list[tuple[Any, ...]]] = {}
+        self._lock = threading.Lock()
+        self._send: Callable[[tuple[Any, ...]], None]
+        self._receive: Callable[[float], tuple[Any, ...] | None]  # None: nothing in time
+        self._alive: Callable[[], bool]
+        self._stop: Callable[[], None]
+
+    def session(self) -> int:
+        sid = next(self._ids)
+        self._answers[sid] = []
+        return sid
+
+    def send(self, message: tuple[Any, ...]) -> None:
+        try:
+            self._send(message)
+        except (BrokenPipeError, OSError) as exc:
+            raise WriterError(f"the recording writer exited: {exc}") from exc
+
+    def answers(self, sid: int) -> list[tuple[Any, ...]]:
+        """The answers for `sid` that have arrived (without waiting)."""
+        with self._lock:
+            self._drain(0.0)
+            return self._answers.get(sid, [])
+
+    def wait(self, sid: int, want: Callable[[tuple[Any, ...]], bool], timeout: float
+             ) -> tuple[Any, ...]:
+        """Block until an answer for `sid` satisfies `want` (or one says it failed)."""
+        deadline = _now() + timeout
+        with self._lock:
+            while True:
+                for answer in self._answers.get(sid, []):
+                    if want(answer) or answer[0] == "failed":
+                        return answer
+                left = deadline - _now()
+                if left <= 0:
+                    raise WriterError(f"the recording writer did not answer in {timeout:g} s")
+                if not self._drain(min(left, 0.5)) and not self._alive():
+                    raise WriterError("the recording writer exited")
+
+    def forget(self, sid: int) -> None:
+        with self._lock:
+            self._answers.pop(sid, None)
+
+    def _drain(self, timeout: float) -> bool:
+        """File the answers that arrive within `timeout` (at least those already there)."""
+        got = False
+        while (answer := self._receive(timeout)) is not None:
+            got, timeout = True, 0.0
+            self._answers.setdefault(answer[1], []).append(answer)
+        return got
+
+    @property
+    def alive(self) -> bool:
+        return self._alive()
+
+    def stop(self) -> None:
+        self._stop()
+
+
+class ProcessWriter(Writer):
+    """The writer in a fresh interpreter (`python -m scenarios.recording_writer`): no inherited
+    threads or locks, and unlike multiprocessing's spawn it does not re-run the caller's main
+    script."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        inbox_r, inbox_w = os.pipe()
+        outbox_r, outbox_w = os.pipe()
+        with contextlib.suppress(OSError, AttributeError):  # a bigger buffer where allowed
+            import fcntl
+
+            fcntl.fcntl(inbox_w, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "scenarios.recording_writer", str(inbox_r), str(outbox_w)],
+            pass_fds=(inbox_r, outbox_w), env=env, stdin=subprocess.DEVNULL,
+            # SIGINT ignored from the start: the parent decides when a recording ends
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+        )
+        os.close(inbox_r)  # the writer's ends: only it holds them now, so each end sees EOF
+        os.close(outbox_w)
+        self._inbox = multiprocessing.connection.Connection(inbox_w, readable=False)
+        self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
+        self._send = self._inbox.send
+        self._receive = self._receive_answer
+        self._alive = lambda: self._process.poll() is None
+        self._stop = self._close_pipe
+
+    def _receive_answer(self, timeout: float) -> tuple[Any, ...] | None:
+        try:
+            if self._outbox.poll(timeout):
+                answer: tuple[Any, ...] = self._outbox.recv()
+                return answer
+        except (EOFError, OSError):
+            pass
+        return None
+
+    def _close_pipe(self) -> None:
+        """End the input: the writer closes its files and exits."""
+        with contextlib.suppress(OSError):
+            self._inbox.close()
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            self._process.wait(EXIT_TIMEOUT_S)
+
+
+class ThreadWriter(Writer):
+    """The same sessions on a thread of this process (where it may have no children)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        inbox: queue.Queue[tuple[Any, ...] | None] = queue.Queue()
+        outbox: queue.Queue[tuple[Any, ...]] = queue.Queue()
+        self._thread = threading.Thread(target=serve, args=(inbox.get, outbox.put),
+                                        name="rrd-writer", daemon=True)
+        self._thread.start()
+        self._send = inbox.put
+        self._receive = lambda timeout: _get(outbox, timeout)
+        self._alive = self._thread.is_alive
+
+        def stop() -> None:
+            inbox.put(None)
+            self._thread.join(EXIT_TIMEOUT_S)
+
+        self._stop = stop
+
+
+def _get(q: queue.Queue[tuple[Any, ...]], timeout: float) -> tuple[Any, ...] | None:
+    try:
+        return q.get(timeout=timeout) if timeout > 0 else q.get_nowait()
+    except queue.Empty:
+        return None
+
+
+_WRITER: Writer | None = None
+_WRITER_PID = 0
+_WRITER_LOCK = threading.Lock()
+
+
+def writer() -> Writer:
+    """This process's writer, started on first use (again if it exited)."""
+    global _WRITER, _WRITER_PID
+    with _WRITER_LOCK:
+        if _WRITER is None or _WRITER_PID != os.getpid() or not _WRITER.alive:
+            if multiprocessing.current_process().daemon:  # may not have children
+                _WRITER = ThreadWriter()
+            else:
+                _WRITER = ProcessWriter()
+            _WRITER_PID = os.getpid()
+        return _WRITER
+
+
+def prestart() -> None:
+    """Start the writer now (it takes about 0.4 s to import Rerun), so that it is ready when
+    the first recording opens."""
+    writer()
+
+
+@atexit.register
+def _stop_writer() -> None:
+    if _WRITER is not None and _WRITER_PID == os.getpid():
+        _WRITER.stop()
+
+
+def _now() -> float:
+    import time
+
+    return time.monotonic()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
