@@ -240,6 +240,8 @@ def main(argv: Sequence[str]) -> None:
 
     serve(inbox.recv, reply)
     outbox.close()
+    # Every file is closed: skip the interpreter's and Rerun's teardown (0.27 s measured).
+    os._exit(0)
 
 
 # -- the recorders' side -------------------------------------------------------------------
@@ -261,6 +263,11 @@ class Writer:
         sid = next(self._ids)
         self._answers[sid] = []
         return sid
+
+    @property
+    def open_sessions(self) -> int:
+        """Recordings opened and not yet closed (forgotten)."""
+        return len(self._answers)
 
     def send(self, message: tuple[Any, ...]) -> None:
         try:
@@ -348,11 +355,13 @@ class ProcessWriter(Writer):
         return None
 
     def _close_pipe(self) -> None:
-        """End the input: the writer closes its files and exits."""
+        """End the input: the writer closes its files and exits. Waits for it only while a
+        recording is open (one not closed by its recorder), so that its file is finished."""
         with contextlib.suppress(OSError):
             self._inbox.close()
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            self._process.wait(EXIT_TIMEOUT_S)
+        if self.open_sessions:
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self._process.wait(EXIT_TIMEOUT_S)
 
 
 class ThreadWriter(Writer):
