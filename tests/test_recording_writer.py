@@ -79,6 +79,21 @@ def test_a_failure_in_the_writer_reaches_the_recorder(tmp_path: Path) -> None:
     assert _rows(tmp_path / "next.rrd")["/world/bodies/box"] > 50
 
 
+def test_a_dead_writer_is_an_error_and_the_next_recording_starts_another(tmp_path: Path) -> None:
+    model = mujoco.MjModel.from_xml_string(TINY)
+    rec = recording.Recorder(tmp_path / "orphan.rrd", model)
+    writer = recording_writer.writer()
+    assert isinstance(writer, recording_writer.ProcessWriter)
+    writer._process.kill()
+    writer._process.wait(10)
+    with pytest.raises(RuntimeError, match="writer"):
+        rec.checkpoint()
+        rec.close()
+    _record(tmp_path / "after.rrd")
+    assert recording_writer.writer() is not writer
+    assert _rows(tmp_path / "after.rrd")["/world/bodies/box"] > 50
+
+
 @pytest.mark.slow
 def test_a_killed_parent_still_gets_its_file_closed(tmp_path: Path) -> None:
     """The parent dies without closing (SIGKILL-like `os._exit`); the writer reads the end
