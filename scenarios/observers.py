@@ -103,19 +103,21 @@ class RecordingObserver:
         self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
     def notify(self, event: Event) -> None:
-        if isinstance(event, EpisodeStarted):
-            self._start(event)
-            return
         rec = self._recorder
-        if rec is None:
-            return
-        if isinstance(event, PhysicsTick):
+        if isinstance(event, PhysicsTick):  # first: the event of every sample
+            if rec is None:
+                return
             rec.record_pose(event.physics.data)
             if self._frames is not None and rec.sample_count % self._image_every == 0:
                 frame = self._frames()
                 if frame is not None and frame is not self._last_image:  # reused: unchanged
                     self._last_image = frame
                     rec.log_image(frame[::2, ::2])
+            return
+        if isinstance(event, EpisodeStarted):
+            self._start(event)
+            return
+        if rec is None:
             return
         self._sync()
         if isinstance(event, PlacementStarted):

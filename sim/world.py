@@ -277,10 +277,18 @@ class World:
 
     def _schedule(self) -> None:
         """The next step count at which some listener is due (inf: none)."""
-        self._next_due = min(
-            (self.steps + item.every - self.steps % item.every for item in self._listeners),
-            default=math.inf,
-        )
+        steps, due = self.steps, math.inf
+        for item in self._listeners:  # a plain loop: this runs at every listener's step
+            due = min(due, steps + item.every - steps % item.every)
+        self._next_due = due
+
+    def _call_listeners(self) -> None:
+        """At a step where some listener is due: call those due, then schedule the next."""
+        self._schedule()
+        steps = self.steps
+        for item in self._listeners:
+            if steps % item.every == 0:
+                item.fn(self)
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by n timesteps, calling listeners at their steps."""
@@ -294,10 +302,7 @@ class World:
             self.steps += block
             n -= block
             if self.steps >= self._next_due:
-                self._schedule()
-                for item in self._listeners:
-                    if self.steps % item.every == 0:
-                        item.fn(self)
+                self._call_listeners()
 
     def drive(self, actuators: np.ndarray, targets: np.ndarray, steps_per_row: int = 1) -> None:
         """`steps_per_row` physics steps per row of `targets` (k, len(actuators)), the row
@@ -311,11 +316,11 @@ class World:
             ctrl[index] = row
             if steps_per_row != 1:
                 self.step(steps_per_row)
-            elif self.steps + 1 < self._next_due:  # `step`'s fast path, inlined: ~16k calls
+            else:  # `step(1)`, inlined: ~10k calls
                 step(model, data)
                 self.steps += 1
-            else:
-                self.step(1)
+                if self.steps >= self._next_due:
+                    self._call_listeners()
 
     def settle(
         self,
