@@ -32,8 +32,8 @@
       corrigibility episode (0.57 s of physics with it on throughout, 0.43 s off), so
       sim.world.World runs it only while the arm grips a cube (World.hold_by_friction); the
       episode's placement errors are the same to 1 um (0.110 / 0.155 mm). (All at the 2 ms
-      step. At 3 ms, noslip off while gripping: place median / max 0.37 / 1.46 mm, against
-      0.17 / 0.66 mm with it.)
+      step. At 3 ms, noslip off while gripping: `ppbr-sim place --trials 20` median / max
+      0.40 / 3.46 mm with 6 outliers beyond 2 mm, against 0.17 / 0.66 mm with it.)
   -->
   <include file="arm.xml"/>
 
