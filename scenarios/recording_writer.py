@@ -275,12 +275,6 @@ class Writer:
         except (BrokenPipeError, OSError) as exc:
             raise WriterError(f"the recording writer exited: {exc}") from exc
 
-    def answers(self, sid: int) -> list[tuple[Any, ...]]:
-        """The answers for `sid` that have arrived (without waiting)."""
-        with self._lock:
-            self._drain(0.0)
-            return self._answers.get(sid, [])
-
     def wait(self, sid: int, want: Callable[[tuple[Any, ...]], bool], timeout: float
              ) -> tuple[Any, ...]:
         """Block until an answer for `sid` satisfies `want` (or one says it failed)."""
