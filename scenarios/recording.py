@@ -26,7 +26,6 @@ import numpy as np
 
 from scenarios.recording_scene import (
     BELIEF,
-    BODIES,
     CAMERA,
     CAMERA_JPEG_QUALITY,
     CHECKPOINT_TIMEOUT_S,
@@ -41,7 +40,6 @@ from scenarios.recording_scene import (
     GoalOutline,
     align_goal,
     moving_bodies,
-    name_of,
 )
 from scenarios.recording_writer import CLOSE_TIMEOUT_S, WriterError, writer
 
@@ -79,9 +77,7 @@ class Recorder:
         self._goals = tuple(goals)
         self._true_goal = true_goal
         self._flush_every = flush_every
-        self._bodies = moving_bodies(model)
-        self._index = np.asarray(self._bodies, dtype=np.intp)
-        self._entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self._bodies]
+        self._index = np.asarray(moving_bodies(model), dtype=np.intp)  # the writer's columns
         self._times = np.empty(flush_every, dtype=np.float64)
         # float32, as the file stores them: half the bytes through the pipe
         self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float32)
@@ -101,12 +97,10 @@ class Recorder:
                     self._goals, true_goal, scene_eye, camera))
 
     def _send(self, message: tuple[Any, ...]) -> None:
-        """Hand a message to the writer (its failures are reported by the next checkpoint or
-        by `close`: looking for them on every message cost a syscall each)."""
-        try:
-            self._writer.send(message)
-        except WriterError as exc:
-            raise RuntimeError(str(exc)) from exc
+        """Hand a message to the writer (raises WriterError, a RuntimeError, if it exited; its
+        failures come back at the next checkpoint or `close`: looking for them on every
+        message cost a syscall each)."""
+        self._writer.send(message)
 
     # -- sampled body poses ---------------------------------------------------------------
     @property
@@ -118,11 +112,6 @@ class Recorder:
     def pose_rows(self) -> int:
         """Transform rows written (over all bodies; known once the file is closed)."""
         return self._rows
-
-    @property
-    def body_entities(self) -> list[str]:
-        """Entities that get a transform whenever they move."""
-        return list(self._entities)
 
     def record_pose(self, data: Any) -> None:
         """Sample the moving bodies' world poses at `data.time` (cheap: a copy; which bodies

@@ -26,6 +26,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 from functools import partial
 from typing import Any
@@ -248,16 +249,27 @@ def main(argv: Sequence[str]) -> None:
 
 
 class Writer:
-    """The parent's end: sends messages, sorts the answers by session."""
+    """The parent's end: sends messages, sorts the answers by session. Subclasses carry the
+    messages (`_put`, `_get`) and own the writer (`alive`, `stop`)."""
 
     def __init__(self) -> None:
         self._ids = itertools.count(1)
         self._answers: dict[int, list[tuple[Any, ...]]] = {}
         self._lock = threading.Lock()
-        self._send: Callable[[tuple[Any, ...]], None]
-        self._receive: Callable[[float], tuple[Any, ...] | None]  # None: nothing in time
-        self._alive: Callable[[], bool]
-        self._stop: Callable[[], None]
+
+    def _put(self, message: tuple[Any, ...]) -> None:
+        raise NotImplementedError
+
+    def _get(self, timeout: float) -> tuple[Any, ...] | None:
+        """The next answer, or None if none arrives within `timeout` seconds."""
+        raise NotImplementedError
+
+    @property
+    def alive(self) -> bool:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        raise NotImplementedError
 
     def session(self) -> int:
         sid = next(self._ids)
@@ -271,23 +283,23 @@ class Writer:
 
     def send(self, message: tuple[Any, ...]) -> None:
         try:
-            self._send(message)
-        except (BrokenPipeError, OSError) as exc:
+            self._put(message)
+        except OSError as exc:  # BrokenPipeError included
             raise WriterError(f"the recording writer exited: {exc}") from exc
 
     def wait(self, sid: int, want: Callable[[tuple[Any, ...]], bool], timeout: float
              ) -> tuple[Any, ...]:
         """Block until an answer for `sid` satisfies `want` (or one says it failed)."""
-        deadline = _now() + timeout
+        deadline = time.monotonic() + timeout
         with self._lock:
             while True:
                 for answer in self._answers.get(sid, []):
                     if want(answer) or answer[0] == "failed":
                         return answer
-                left = deadline - _now()
+                left = deadline - time.monotonic()
                 if left <= 0:
                     raise WriterError(f"the recording writer did not answer in {timeout:g} s")
-                if not self._drain(min(left, 0.5)) and not self._alive():
+                if not self._drain(min(left, 0.5)) and not self.alive:
                     raise WriterError("the recording writer exited")
 
     def forget(self, sid: int) -> None:
@@ -297,17 +309,10 @@ class Writer:
     def _drain(self, timeout: float) -> bool:
         """File the answers that arrive within `timeout` (at least those already there)."""
         got = False
-        while (answer := self._receive(timeout)) is not None:
+        while (answer := self._get(timeout)) is not None:
             got, timeout = True, 0.0
             self._answers.setdefault(answer[1], []).append(answer)
         return got
-
-    @property
-    def alive(self) -> bool:
-        return self._alive()
-
-    def stop(self) -> None:
-        self._stop()
 
 
 class ProcessWriter(Writer):
@@ -334,12 +339,11 @@ class ProcessWriter(Writer):
         os.close(outbox_w)
         self._inbox = multiprocessing.connection.Connection(inbox_w, readable=False)
         self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
-        self._send = self._inbox.send
-        self._receive = self._receive_answer
-        self._alive = lambda: self._process.poll() is None
-        self._stop = self._close_pipe
 
-    def _receive_answer(self, timeout: float) -> tuple[Any, ...] | None:
+    def _put(self, message: tuple[Any, ...]) -> None:
+        self._inbox.send(message)
+
+    def _get(self, timeout: float) -> tuple[Any, ...] | None:
         try:
             if self._outbox.poll(timeout):
                 answer: tuple[Any, ...] = self._outbox.recv()
@@ -348,7 +352,11 @@ class ProcessWriter(Writer):
             pass
         return None
 
-    def _close_pipe(self) -> None:
+    @property
+    def alive(self) -> bool:
+        return self._process.poll() is None
+
+    def stop(self) -> None:
         """End the input: the writer closes its files and exits. Waits for it only while a
         recording is open (one not closed by its recorder), so that its file is finished."""
         with contextlib.suppress(OSError):
@@ -363,27 +371,28 @@ class ThreadWriter(Writer):
 
     def __init__(self) -> None:
         super().__init__()
-        inbox: queue.Queue[tuple[Any, ...] | None] = queue.Queue()
-        outbox: queue.Queue[tuple[Any, ...]] = queue.Queue()
-        self._thread = threading.Thread(target=serve, args=(inbox.get, outbox.put),
+        self._inbox: queue.Queue[tuple[Any, ...] | None] = queue.Queue()
+        self._outbox: queue.Queue[tuple[Any, ...]] = queue.Queue()
+        self._thread = threading.Thread(target=serve, args=(self._inbox.get, self._outbox.put),
                                         name="rrd-writer", daemon=True)
         self._thread.start()
-        self._send = inbox.put
-        self._receive = lambda timeout: _get(outbox, timeout)
-        self._alive = self._thread.is_alive
 
-        def stop() -> None:
-            inbox.put(None)
-            self._thread.join(EXIT_TIMEOUT_S)
+    def _put(self, message: tuple[Any, ...]) -> None:
+        self._inbox.put(message)
 
-        self._stop = stop
+    def _get(self, timeout: float) -> tuple[Any, ...] | None:
+        try:
+            return self._outbox.get(timeout=timeout) if timeout > 0 else self._outbox.get_nowait()
+        except queue.Empty:
+            return None
 
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
 
-def _get(q: queue.Queue[tuple[Any, ...]], timeout: float) -> tuple[Any, ...] | None:
-    try:
-        return q.get(timeout=timeout) if timeout > 0 else q.get_nowait()
-    except queue.Empty:
-        return None
+    def stop(self) -> None:
+        self._inbox.put(None)
+        self._thread.join(EXIT_TIMEOUT_S)
 
 
 _WRITER: Writer | None = None
@@ -414,12 +423,6 @@ def prestart() -> None:
 def _stop_writer() -> None:
     if _WRITER is not None and _WRITER_PID == os.getpid():
         _WRITER.stop()
-
-
-def _now() -> float:
-    import time
-
-    return time.monotonic()
 
 
 if __name__ == "__main__":
