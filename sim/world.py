@@ -283,7 +283,8 @@ class World:
         self._next_due = due
 
     def _call_listeners(self) -> None:
-        """At a step where some listener is due: call those due, then schedule the next."""
+        """At a step where some listener is due: schedule the next due step, then call those
+        due now."""
         self._schedule()
         steps = self.steps
         for item in self._listeners:
