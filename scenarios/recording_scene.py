@@ -90,25 +90,38 @@ def xyzw(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float, 
     return (x, y, z, w)
 
 
-def texture_mean(model: Any, mat: int) -> np.ndarray | None:
-    """Mean RGB (0..1) of a material's texture, or None if it has none."""
+def texture_mean(model: Any, mat: int, means: dict[int, np.ndarray | None] | None = None
+                 ) -> np.ndarray | None:
+    """Mean RGB (0..1) of a material's texture, or None if it has none. `means` keeps each
+    texture's mean once computed (a scene's floor texture costs ~1 ms a pass, and every geom
+    of its material asks)."""
     texid = np.asarray(model.mat_texid[mat]).reshape(-1)
     textures = [int(t) for t in texid if int(t) >= 0]
     if not textures:
         return None
     tex = textures[0]
+    if means is not None and tex in means:
+        return means[tex]
     adr, channels = int(model.tex_adr[tex]), int(model.tex_nchannel[tex])
     size = int(model.tex_width[tex]) * int(model.tex_height[tex]) * channels
-    pixels = np.asarray(model.tex_data[adr : adr + size], dtype=float).reshape(-1, channels)
-    return pixels[:, :3].mean(axis=0) / 255.0 if channels >= 3 else None
+    pixels = np.asarray(model.tex_data[adr : adr + size]).reshape(-1, channels)
+    mean = None
+    if channels >= 3:  # exact integer sums, a channel at a time: 10x a strided float mean
+        sums = [int(pixels[:, c].sum(dtype=np.uint64)) for c in range(3)]
+        mean = np.array(sums, dtype=float) / (len(pixels) * 255.0)
+    if means is not None:
+        means[tex] = mean
+    return mean
 
 
-def rgba_of(model: Any, geom: int) -> np.ndarray:
-    """A geom's colour; a textured material counts with its texture's mean colour."""
+def rgba_of(model: Any, geom: int, means: dict[int, np.ndarray | None] | None = None
+            ) -> np.ndarray:
+    """A geom's colour; a textured material counts with its texture's mean colour (`means`:
+    as for `texture_mean`)."""
     mat = int(model.geom_matid[geom])
     rgba = np.array(model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom], dtype=float)
     if mat >= 0:
-        mean = texture_mean(model, mat)
+        mean = texture_mean(model, mat, means)
         if mean is not None:
             rgba[:3] *= mean
     return np.clip(rgba * 255.0, 0, 255).astype(np.uint8)
@@ -127,14 +140,15 @@ def mesh_of(vertices: np.ndarray, faces: np.ndarray, color: np.ndarray) -> Any:
     )
 
 
-def archetype_of(model: Any, geom: int) -> Any | None:
-    """A Rerun archetype for a geom in its own frame, or None for unsupported types."""
+def archetype_of(model: Any, geom: int, color: np.ndarray | None = None) -> Any | None:
+    """A Rerun archetype for a geom in its own frame (in `color`, by default its own), or
+    None for unsupported types."""
     import rerun as rr
     import trimesh
 
     kind = int(model.geom_type[geom])
     size = np.asarray(model.geom_size[geom], dtype=float)
-    color = rgba_of(model, geom)
+    color = rgba_of(model, geom) if color is None else color
     if kind == _BOX:
         return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
     if kind == _SPHERE:
@@ -168,10 +182,14 @@ def archetype_of(model: Any, geom: int) -> Any | None:
 def scene_shapes(model: Any, max_group: int = 2) -> list[GeomShape]:
     """The geoms a default MuJoCo viewer shows (groups 0..max_group, not transparent)."""
     shapes = []
+    means: dict[int, np.ndarray | None] = {}
     for geom in range(model.ngeom):
-        if int(model.geom_group[geom]) > max_group or rgba_of(model, geom)[3] == 0:
+        if int(model.geom_group[geom]) > max_group:
             continue
-        archetype = archetype_of(model, geom)
+        color = rgba_of(model, geom, means)
+        if color[3] == 0:
+            continue
+        archetype = archetype_of(model, geom, color)
         if archetype is None:
             continue
         body = int(model.geom_bodyid[geom])
