@@ -71,6 +71,32 @@ class WriterError(RuntimeError):
 # -- the writer's side ---------------------------------------------------------------------
 
 
+class _Index:
+    """A time column as ``send_columns`` takes it, from an Arrow array already built."""
+
+    def __init__(self, timeline: str, times: Any) -> None:
+        self._timeline, self._times = timeline, times
+
+    def timeline_name(self) -> str:
+        return self._timeline
+
+    def as_arrow_array(self) -> Any:
+        return self._times
+
+
+class _Column:
+    """A component column as ``send_columns`` takes it, from an Arrow array already built."""
+
+    def __init__(self, descriptor: Any, values: Any) -> None:
+        self._descriptor, self._values = descriptor, values
+
+    def component_descriptor(self) -> Any:
+        return self._descriptor
+
+    def as_arrow_array(self) -> Any:
+        return self._values
+
+
 class Session:
     """One recording: its stream, the bodies' last written pose cells, its row count."""
 
@@ -87,6 +113,7 @@ class Session:
         self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
+        self._pose_descriptors: tuple[Any, Any] | None = None
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
         self.rec.save(path, default_blueprint=default_blueprint(self.goals, scene_eye, camera))
         self._log_static_scene()
@@ -130,21 +157,49 @@ class Session:
 
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
         """A batch of samples (rows, moving bodies, 3 | 4): one ``send_columns`` per body that
-        moved in it."""
-        rr = self.rr
+        moved in it.
+
+        The Arrow columns are built once for the whole batch, body after body, and each body
+        sends its slice of them (zero-copy): building them per body through
+        ``Transform3D.columns`` and ``TimeColumn`` cost ~0.2 ms a body, 3x Rerun's own send.
+        """
+        import pyarrow as pa  # here, not at the top: the recorders' process never needs it
+
         moved = self.moved(pos, quat)
-        self.rows += int(moved.sum())
-        for column in np.flatnonzero(moved.any(axis=0)):
-            mask = moved[:, column]
+        bodies, samples = np.nonzero(moved.T)  # body-major: each body's samples contiguous
+        count = len(samples)
+        self.rows += count
+        if count == 0:
+            return
+        translation, quaternion = self._descriptors()
+        bounds = [0, *(np.flatnonzero(np.diff(bodies)) + 1).tolist(), count]
+        nanos = (times[samples] * 1e9).astype("timedelta64[ns]")  # as TimeColumn converts
+        time_array = pa.array(nanos, pa.duration("ns"))
+        unit = pa.array(np.arange(count + 1, dtype=np.int32))  # one instance per row
+        xyz = pos[samples, bodies].astype(np.float32, copy=False)
+        xyzw = quat[samples, bodies][:, [1, 2, 3, 0]].astype(np.float32, copy=False)  # wxyz->
+        xyz_array = pa.ListArray.from_arrays(
+            unit, pa.FixedSizeListArray.from_arrays(pa.array(xyz.reshape(-1)), 3))
+        xyzw_array = pa.ListArray.from_arrays(
+            unit, pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))
+        for start, end in itertools.pairwise(bounds):
+            length = end - start
+            columns: list[Any] = [_Column(translation, xyz_array.slice(start, length)),
+                                  _Column(quaternion, xyzw_array.slice(start, length))]
             self.rec.send_columns(
-                self.entities[column],
-                indexes=[rr.TimeColumn(TIMELINE, duration=times[mask])],
-                columns=rr.Transform3D.columns(
-                    translation=pos[:, column][mask].astype(np.float32, copy=False),
-                    quaternion=quat[:, column][mask][:, [1, 2, 3, 0]].astype(
-                        np.float32, copy=False),  # wxyz -> xyzw
-                ),
+                self.entities[bodies[start]],
+                indexes=[_Index(TIMELINE, time_array.slice(start, length))],
+                columns=columns,
             )
+
+    def _descriptors(self) -> tuple[Any, Any]:
+        """The component descriptors of Transform3D's translation and quaternion."""
+        if self._pose_descriptors is None:
+            rr = self.rr
+            columns = rr.Transform3D.columns(translation=np.zeros((1, 3), np.float32),
+                                             quaternion=np.zeros((1, 4), np.float32))
+            self._pose_descriptors = tuple(c.component_descriptor() for c in columns)
+        return self._pose_descriptors
 
     def log(self, at: float, entity: str, kind: str, payload: dict[str, Any]) -> None:
         """One archetype on `entity` at `at` seconds, built here from plain data."""
@@ -168,17 +223,29 @@ class Session:
 
 
 
-def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None]) -> None:
+def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
+          waiting: Callable[[], bool] = lambda: False) -> None:
     """Run messages until the end of the input (`receive` raises EOFError or returns None).
 
     Messages are tuples `(op, session, *args)`: "open", "poses", "log", "flush" (answered
     ("flushed", session, n)), "close" (answered ("closed", session, rows, error)). A session
     whose message failed answers ("failed", session, error) once and drops the rest; at the
     end of the input every open file is closed.
+
+    A flush waits while `waiting()` says more messages are there already, and a close makes
+    it needless: the answer (with the latest checkpoint's number) then comes once those are
+    written too (a flush costs 1-2 ms; at an episode's end a close follows the last turn's).
     """
     sessions: dict[int, Session] = {}
     failed: dict[int, str] = {}
+    due: dict[int, int] = {}  # session -> the checkpoint its deferred flush answers
     while True:
+        if due and not waiting():
+            for sid, n in due.items():
+                if sid in sessions and sid not in failed:
+                    _run(sessions, failed, sid, reply, lambda s: s.flush())
+                reply(("flushed", sid, n))  # answered even after a failure: nobody waits
+            due.clear()
         try:
             message = receive()
         except EOFError:
@@ -187,14 +254,14 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None]) 
             break
         op, sid, *args = message
         if op == "flush":
-            if sid in sessions and sid not in failed:
-                _run(sessions, failed, sid, reply, lambda s: s.flush())
-            reply(("flushed", sid, args[0]))  # answered even after a failure: nobody waits
+            due[sid] = args[0]
             continue
         if op == "close":
             session = sessions.pop(sid, None)
             if session is not None and sid not in failed:
                 _run({sid: session}, failed, sid, reply, lambda s: s.close(), quiet=True)
+            if sid in due:
+                reply(("flushed", sid, due.pop(sid)))
             reply(("closed", sid, session.rows if session else 0, failed.pop(sid, None)))
             continue
         if sid in failed:
@@ -239,7 +306,7 @@ def main(argv: Sequence[str]) -> None:
         with contextlib.suppress(OSError):  # the parent is gone: finish the files anyway
             outbox.send(answer)
 
-    serve(inbox.recv, reply)
+    serve(inbox.recv, reply, partial(inbox.poll, 0))
     outbox.close()
     # Every file is closed: skip the interpreter's and Rerun's teardown (0.27 s measured).
     os._exit(0)
@@ -332,8 +399,7 @@ class ProcessWriter(Writer):
         self._process = subprocess.Popen(
             [sys.executable, "-m", "scenarios.recording_writer", str(inbox_r), str(outbox_w)],
             pass_fds=(inbox_r, outbox_w), env=env, stdin=subprocess.DEVNULL,
-            # SIGINT ignored from the start: the parent decides when a recording ends
-            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+            preexec_fn=partial(_writer_start, _writer_cpu()),
         )
         os.close(inbox_r)  # the writer's ends: only it holds them now, so each end sees EOF
         os.close(outbox_w)
@@ -366,6 +432,35 @@ class ProcessWriter(Writer):
                 self._process.wait(EXIT_TIMEOUT_S)
 
 
+def _current_cpu() -> int | None:
+    """The CPU this thread runs on now (Linux: field 39 of /proc/thread-self/stat)."""
+    try:
+        with open("/proc/thread-self/stat") as f:
+            return int(f.read().rsplit(")", 1)[1].split()[36])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _writer_cpu() -> int | None:
+    """One CPU for the writer and all its threads: the highest allowed one this process is
+    not running on now (None: one CPU only, or no affinity on this system)."""
+    try:
+        allowed = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+    others = [cpu for cpu in allowed if cpu != _current_cpu()]
+    return others[-1] if len(allowed) > 1 and others else None
+
+
+def _writer_start(cpu: int | None) -> None:
+    """In the writer's process before it runs Python: SIGINT ignored from the start (the
+    parent decides when a recording ends), and the writer held to one CPU."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if cpu is not None:
+        with contextlib.suppress(OSError):
+            os.sched_setaffinity(0, {cpu})
+
+
 class ThreadWriter(Writer):
     """The same sessions on a thread of this process (where it may have no children)."""
 
@@ -373,7 +468,8 @@ class ThreadWriter(Writer):
         super().__init__()
         self._inbox: queue.Queue[tuple[Any, ...] | None] = queue.Queue()
         self._outbox: queue.Queue[tuple[Any, ...]] = queue.Queue()
-        self._thread = threading.Thread(target=serve, args=(self._inbox.get, self._outbox.put),
+        self._thread = threading.Thread(target=serve, args=(self._inbox.get, self._outbox.put,
+                                                            lambda: not self._inbox.empty()),
                                         name="rrd-writer", daemon=True)
         self._thread.start()
 

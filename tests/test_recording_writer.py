@@ -136,3 +136,88 @@ def test_a_killed_parent_still_gets_its_file_closed(tmp_path: Path) -> None:
     assert positions and np.isfinite(
         positions[0].to_record_batch().column("Transform3D:translation").to_pylist()[0][0]
     ).all()
+
+
+def _session(path: Path, model: mujoco.MjModel) -> recording_writer.Session:
+    return recording_writer.Session(str(path), model, "test", None, (), None, None, False)
+
+
+def test_a_pose_batch_reads_back_as_sent(tmp_path: Path) -> None:
+    """Every body's slice of the batch's Arrow columns lands on that body, row for row: the
+    samples where its pose changed cell, at their times, quaternions as xyzw."""
+    model = mujoco.MjModel.from_xml_string(TINY.replace(
+        "</worldbody>", '<body name="other" pos="1 0 0.5"><freejoint/>'
+        '<geom type="sphere" size="0.05"/></body></worldbody>'))
+    session = _session(tmp_path / "batch.rrd", model)
+    rng = np.random.default_rng(3)
+    rows = 12
+    pos = rng.uniform(-1, 1, (rows, 2, 3)).astype(np.float32)
+    quat = rng.uniform(-1, 1, (rows, 2, 4)).astype(np.float32)
+    pos[4:8, 1], quat[4:8, 1] = pos[3, 1], quat[3, 1]  # the second body rests a while
+    times = np.arange(rows) * 0.05 + 1.0
+    session.poses(pos, quat, times)
+    session.close()
+    assert session.rows == rows + rows - 4
+    for column, entity in enumerate(session.entities):
+        chunks = [c.to_record_batch() for c in rr.chunk.RrdReader(tmp_path / "batch.rrd").stream()
+                  if c.entity_path == f"/{entity}" and not c.is_static]
+        assert len(chunks) == 1
+        batch = chunks[0]
+        kept = np.arange(rows) if column == 0 else np.r_[0:4, 8:rows]
+        nanos = batch.column(recording.TIMELINE).cast("int64").to_pylist()
+        assert nanos == [int(t * 1e9) for t in times[kept]]
+        got_pos = np.array([r[0] for r in batch.column("Transform3D:translation").to_pylist()])
+        got_quat = np.array([r[0] for r in batch.column("Transform3D:quaternion").to_pylist()])
+        np.testing.assert_array_equal(got_pos, pos[kept, column])
+        np.testing.assert_array_equal(got_quat, quat[kept, column][:, [1, 2, 3, 0]])
+
+
+def _scripted(messages: list[tuple], pending_seen: list[int]) -> tuple:
+    """A receive that hands out `messages`, and a `waiting` that says whether more are left
+    (recording how many were left each time it was asked)."""
+    queue = list(messages)
+
+    def receive() -> tuple | None:
+        return queue.pop(0) if queue else None
+
+    def waiting() -> bool:
+        pending_seen.append(len(queue))
+        return bool(queue)
+
+    return receive, waiting
+
+
+def test_a_flush_waits_for_the_messages_already_there(tmp_path: Path) -> None:
+    """A checkpoint's flush runs once nothing else is waiting, its answer after the messages
+    that were; a close makes it needless and answers it too."""
+    model = mujoco.MjModel.from_xml_string(TINY)
+    log = ("log", 1, 0.0, "log", "TextLog", {"text": "x"})
+    answers: list[tuple] = []
+    flushes: list[int] = []
+    original = recording_writer.Session.flush
+    try:
+        recording_writer.Session.flush = lambda self: flushes.append(1)  # type: ignore[method-assign]
+        receive, waiting = _scripted(
+            [("open", 1, str(tmp_path / "f.rrd"), model, "t", None, (), None, None, False),
+             ("flush", 1, 1), log, log, ("flush", 1, 2), ("close", 1)], [])
+        recording_writer.serve(receive, answers.append, waiting)
+    finally:
+        recording_writer.Session.flush = original  # type: ignore[method-assign]
+    assert flushes == []  # the close wrote everything: no flush of its own
+    assert answers == [("flushed", 1, 2), ("closed", 1, 0, None)]  # the latest checkpoint
+    answers.clear()
+    receive, waiting = _scripted(  # nothing else waiting: flushed at once
+        [("open", 2, str(tmp_path / "g.rrd"), model, "t", None, (), None, None, False),
+         ("flush", 2, 1)], [])
+    recording_writer.serve(receive, answers.append, waiting)
+    assert answers == [("flushed", 2, 1)]
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="needs two CPUs and CPU affinity")
+def test_the_writer_keeps_to_one_cpu() -> None:
+    """The writer and its Rerun threads share one CPU, so that the physics always has
+    another: a writer on every CPU slowed a bare episode by 9-14 %, on one by 0-9 %."""
+    writer = recording_writer.writer()
+    assert isinstance(writer, recording_writer.ProcessWriter)
+    assert len(os.sched_getaffinity(writer._process.pid)) == 1
