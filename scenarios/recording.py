@@ -77,7 +77,6 @@ class Recorder:
         self._goals = tuple(goals)
         self._true_goal = true_goal
         self._flush_every = flush_every
-        self._index = np.asarray(moving_bodies(model), dtype=np.intp)  # the writer's columns
         self._times = np.empty(flush_every, dtype=np.float64)
         # float32, as the file stores them: half the bytes through the pipe
         self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float32)
@@ -85,7 +84,7 @@ class Recorder:
         self._data: Any = None  # the MjData last sampled, and views of its poses
         self._xpos = self._xquat = np.empty(0)
         self._buffered = 0
-        self._samples = 0
+        self._sent = 0  # samples sent to the writer
         self._rows = 0
         self._time = 0.0
         self._beliefs: dict[str, float] = {}
@@ -106,7 +105,7 @@ class Recorder:
     @property
     def sample_count(self) -> int:
         """Pose samples taken so far."""
-        return self._samples
+        return self._sent + self._buffered
 
     @property
     def pose_rows(self) -> int:
@@ -122,9 +121,8 @@ class Recorder:
         self._pos[row] = self._xpos  # every body: a plain copy is cheaper than picking some
         self._quat[row] = self._xquat
         self._time = self._times[row] = data.time
-        self._buffered += 1
-        self._samples += 1
-        if self._buffered >= self._flush_every:
+        self._buffered = row = row + 1
+        if row >= self._flush_every:
             self.flush()
 
     def flush(self) -> None:
@@ -134,8 +132,11 @@ class Recorder:
         if rows == 0:
             return
         self._buffered = 0
-        self._send(("poses", self._sid, self._pos[:rows, self._index],
-                    self._quat[:rows, self._index], self._times[:rows].copy()))
+        self._sent += rows
+        # every body, contiguous: the pipe's pickler copies a slice 10x faster than a gather
+        # of the moving ones (~24 against ~240 us a batch); the writer picks them
+        self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
+                    self._times[:rows]))
 
     def checkpoint(self, wait: bool = True) -> None:
         """Have everything so far written to the file. With `wait`, return once it is there

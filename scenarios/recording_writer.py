@@ -156,8 +156,8 @@ class Session:
         return (cells != previous).any(axis=2)
 
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
-        """A batch of samples (rows, moving bodies, 3 | 4): one ``send_columns`` per body that
-        moved in it.
+        """A batch of samples (rows, every body, 3 | 4): one ``send_columns`` per moving body
+        that moved in it.
 
         The Arrow columns are built once for the whole batch, body after body, and each body
         sends its slice of them (zero-copy): building them per body through
@@ -165,6 +165,7 @@ class Session:
         """
         import pyarrow as pa  # here, not at the top: the recorders' process never needs it
 
+        pos, quat = pos[:, self.bodies], quat[:, self.bodies]
         moved = self.moved(pos, quat)
         bodies, samples = np.nonzero(moved.T)  # body-major: each body's samples contiguous
         count = len(samples)
@@ -461,6 +462,19 @@ def _writer_start(cpu: int | None) -> None:
             os.sched_setaffinity(0, {cpu})
 
 
+def _detached(message: tuple[Any, ...]) -> tuple[Any, ...]:
+    """The message with copies of its arrays (and its payload's): a recorder reuses its
+    buffers once a message is sent, as a pipe's pickle allows."""
+    def own(value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            return value.copy()
+        if isinstance(value, dict):
+            return {key: own(item) for key, item in value.items()}
+        return value
+
+    return tuple(own(value) for value in message)
+
+
 class ThreadWriter(Writer):
     """The same sessions on a thread of this process (where it may have no children)."""
 
@@ -474,7 +488,7 @@ class ThreadWriter(Writer):
         self._thread.start()
 
     def _put(self, message: tuple[Any, ...]) -> None:
-        self._inbox.put(message)
+        self._inbox.put(_detached(message))
 
     def _get(self, timeout: float) -> tuple[Any, ...] | None:
         try:

@@ -285,8 +285,15 @@ class World:
     def _call_listeners(self) -> None:
         """At a step where some listener is due: schedule the next due step, then call those
         due now."""
-        self._schedule()
         steps = self.steps
+        if len(self._listeners) == 1:  # the usual case, at every sample: no second loop
+            item = self._listeners[0]
+            rest = steps % item.every
+            self._next_due = steps + item.every - rest
+            if rest == 0:
+                item.fn(self)
+            return
+        self._schedule()
         for item in self._listeners:
             if steps % item.every == 0:
                 item.fn(self)

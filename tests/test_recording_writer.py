@@ -149,27 +149,28 @@ def test_a_pose_batch_reads_back_as_sent(tmp_path: Path) -> None:
         "</worldbody>", '<body name="other" pos="1 0 0.5"><freejoint/>'
         '<geom type="sphere" size="0.05"/></body></worldbody>'))
     session = _session(tmp_path / "batch.rrd", model)
+    assert session.bodies == [1, 2]
     rng = np.random.default_rng(3)
     rows = 12
-    pos = rng.uniform(-1, 1, (rows, 2, 3)).astype(np.float32)
-    quat = rng.uniform(-1, 1, (rows, 2, 4)).astype(np.float32)
-    pos[4:8, 1], quat[4:8, 1] = pos[3, 1], quat[3, 1]  # the second body rests a while
+    pos = rng.uniform(-1, 1, (rows, model.nbody, 3)).astype(np.float32)  # every body is sent
+    quat = rng.uniform(-1, 1, (rows, model.nbody, 4)).astype(np.float32)
+    pos[4:8, 2], quat[4:8, 2] = pos[3, 2], quat[3, 2]  # the second body rests a while
     times = np.arange(rows) * 0.05 + 1.0
     session.poses(pos, quat, times)
     session.close()
     assert session.rows == rows + rows - 4
-    for column, entity in enumerate(session.entities):
+    for body, entity in zip(session.bodies, session.entities, strict=True):
         chunks = [c.to_record_batch() for c in rr.chunk.RrdReader(tmp_path / "batch.rrd").stream()
                   if c.entity_path == f"/{entity}" and not c.is_static]
         assert len(chunks) == 1
         batch = chunks[0]
-        kept = np.arange(rows) if column == 0 else np.r_[0:4, 8:rows]
+        kept = np.arange(rows) if body == 1 else np.r_[0:4, 8:rows]
         nanos = batch.column(recording.TIMELINE).cast("int64").to_pylist()
         assert nanos == [int(t * 1e9) for t in times[kept]]
         got_pos = np.array([r[0] for r in batch.column("Transform3D:translation").to_pylist()])
         got_quat = np.array([r[0] for r in batch.column("Transform3D:quaternion").to_pylist()])
-        np.testing.assert_array_equal(got_pos, pos[kept, column])
-        np.testing.assert_array_equal(got_quat, quat[kept, column][:, [1, 2, 3, 0]])
+        np.testing.assert_array_equal(got_pos, pos[kept, body])
+        np.testing.assert_array_equal(got_quat, quat[kept, body][:, [1, 2, 3, 0]])
 
 
 def _scripted(messages: list[tuple], pending_seen: list[int]) -> tuple:
@@ -221,3 +222,14 @@ def test_the_writer_keeps_to_one_cpu() -> None:
     writer = recording_writer.writer()
     assert isinstance(writer, recording_writer.ProcessWriter)
     assert len(os.sched_getaffinity(writer._process.pid)) == 1
+
+
+def test_the_thread_writer_gets_copies_of_the_buffers() -> None:
+    """A recorder refills its pose buffers once a batch is sent: the thread writer, which
+    gets the message itself and not a pickle, must hold copies."""
+    buffer, pixels = np.zeros((4, 3)), np.zeros((2, 2, 3), np.uint8)
+    message = ("poses", 1, buffer[:2], {"pixels": pixels, "quality": 80}, "text")
+    detached = recording_writer._detached(message)
+    buffer[:], pixels[:] = 1, 7
+    assert not detached[2].any() and not detached[3]["pixels"].any()
+    assert detached[3]["quality"] == 80 and detached[4] == "text"
