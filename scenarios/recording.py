@@ -38,6 +38,7 @@ from scenarios.recording_scene import (
     TIMELINE,
     TRUE_GOAL_COLOR,
     GoalOutline,
+    SceneModel,
     align_goal,
     moving_bodies,
 )
@@ -92,8 +93,8 @@ class Recorder:
         self._checkpoints = 0  # sent so far; the writer answers each once it is on disk
         self._writer = writer()
         self._sid = self._writer.session()
-        self._send(("open", self._sid, str(self.path), model, application_id, recording_id,
-                    self._goals, true_goal, scene_eye, camera))
+        self._send(("open", self._sid, str(self.path), SceneModel.of(model).fields(),
+                    application_id, recording_id, self._goals, true_goal, scene_eye, camera))
 
     def _send(self, message: tuple[Any, ...]) -> None:
         """Hand a message to the writer (raises WriterError, a RuntimeError, if it exited; its

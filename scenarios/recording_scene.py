@@ -62,6 +62,61 @@ _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8
 _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
 
 
+SCENE_ARRAYS = (
+    "body_parentid", "body_weldid", "body_mocapid", "body_pos", "body_quat",
+    "geom_type", "geom_size", "geom_rgba", "geom_matid", "geom_group", "geom_bodyid",
+    "geom_pos", "geom_quat", "geom_dataid",
+    "mat_rgba", "mat_texid", "tex_adr", "tex_width", "tex_height", "tex_nchannel", "tex_data",
+    "mesh_vertadr", "mesh_vertnum", "mesh_faceadr", "mesh_facenum", "mesh_vert", "mesh_face",
+)
+"""The model arrays a recording reads (under MuJoCo's names)."""
+
+
+class SceneModel:
+    """What a recording draws of a MuJoCo model: its sizes, body and geom names and
+    `SCENE_ARRAYS`, read as the model's own attributes. The writer is sent this instead of
+    the model: pickling the model (0.85 MB with a floor texture) cost the episode 1.3 ms,
+    and these arrays go down the pipe from the model's own memory."""
+
+    def __init__(self, nbody: int, ngeom: int, body_names: Sequence[str],
+                 geom_names: Sequence[str], arrays: dict[str, np.ndarray]) -> None:
+        missing = set(SCENE_ARRAYS) - set(arrays)
+        if missing:
+            raise ValueError(f"a scene model needs the arrays {sorted(missing)}")
+        self.nbody, self.ngeom = int(nbody), int(ngeom)
+        self.body_names, self.geom_names = tuple(body_names), tuple(geom_names)
+        self._arrays = dict(arrays)
+
+    @classmethod
+    def of(cls, model: Any) -> SceneModel:
+        """The scene of a `mujoco.MjModel` (its arrays as views: nothing is copied)."""
+        import mujoco
+
+        def names(kind: Any, count: int) -> list[str]:
+            return [mujoco.mj_id2name(model, kind, i) or "" for i in range(count)]
+
+        return cls(model.nbody, model.ngeom, names(mujoco.mjtObj.mjOBJ_BODY, model.nbody),
+                   names(mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+                   {name: getattr(model, name) for name in SCENE_ARRAYS})
+
+    def fields(self) -> dict[str, Any]:
+        """The keyword arguments that make this scene again (what a message carries)."""
+        return {"nbody": self.nbody, "ngeom": self.ngeom, "body_names": self.body_names,
+                "geom_names": self.geom_names, "arrays": self._arrays}
+
+    def name(self, kind: str, index: int) -> str:
+        """The name of body or geom `index` ("" if it has none)."""
+        return (self.body_names if kind == "body" else self.geom_names)[index]
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):  # unpickling looks for hooks before _arrays is set
+            raise AttributeError(name)
+        try:
+            return self._arrays[name]
+        except KeyError:
+            raise AttributeError(f"a scene model has no {name!r}") from None
+
+
 @dataclass(frozen=True)
 class GeomShape:
     """One visible geom: its entity, body, local pose and a Rerun archetype to draw it."""
@@ -74,10 +129,14 @@ class GeomShape:
 
 
 def name_of(model: Any, kind: str, index: int) -> str:
-    import mujoco
+    """The entity name of body or geom `index` of a model or a `SceneModel`."""
+    if isinstance(model, SceneModel):
+        name = model.name(kind, index)
+    else:
+        import mujoco
 
-    obj = {"body": mujoco.mjtObj.mjOBJ_BODY, "geom": mujoco.mjtObj.mjOBJ_GEOM}[kind]
-    name = mujoco.mj_id2name(model, obj, index)
+        obj = {"body": mujoco.mjtObj.mjOBJ_BODY, "geom": mujoco.mjtObj.mjOBJ_GEOM}[kind]
+        name = mujoco.mj_id2name(model, obj, index)
     return safe_name(name) if name else f"{kind}{index}"
 
 

@@ -42,6 +42,7 @@ from scenarios.recording_scene import (
     QUAT_TOL,
     TIMELINE,
     WORLD,
+    SceneModel,
     belief_color,
     default_blueprint,
     moving_bodies,
@@ -104,10 +105,11 @@ class Session:
                  goals: Sequence[str], true_goal: str | None,
                  scene_eye: tuple[Sequence[float], Sequence[float]] | None,
                  camera: bool) -> None:
+        """`model`: a MuJoCo model, or the `SceneModel.fields` of one (as recorders send)."""
         import rerun as rr
 
         self.rr = rr
-        self.model = model
+        model = self.model = SceneModel(**model) if isinstance(model, dict) else model
         self.goals, self.true_goal = tuple(goals), true_goal
         self.bodies = moving_bodies(model)
         self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
@@ -297,6 +299,42 @@ def _run(sessions: dict[int, Session], failed: dict[int, str], sid: int,
             reply(("failed", sid, failed[sid]))
 
 
+class _Frame:
+    """Where a message had an array: the array's bytes follow the message as a frame of
+    their own, written from the array's memory (pickling a pose batch copied it four times:
+    ~220 us a batch, most of what a recording's messages cost the episode)."""
+
+    def __init__(self, shape: tuple[int, ...], dtype: str) -> None:
+        self.shape, self.dtype = shape, dtype
+
+
+def _without_arrays(message: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[np.ndarray]]:
+    """The message with `_Frame`s for its arrays (and its dicts' arrays), and the arrays."""
+    arrays: list[np.ndarray] = []
+
+    def frame(value: Any) -> Any:
+        if isinstance(value, np.ndarray):
+            arrays.append(np.ascontiguousarray(value))
+            return _Frame(value.shape, value.dtype.str)
+        if isinstance(value, dict):
+            return {key: frame(item) for key, item in value.items()}
+        return value
+
+    return tuple(frame(value) for value in message), arrays
+
+
+def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[Any, ...]:
+    """The message sent by `_without_arrays`, its arrays read back in order (read-only)."""
+    def array(value: Any) -> Any:
+        if isinstance(value, _Frame):
+            return np.frombuffer(read(), dtype=value.dtype).reshape(value.shape)
+        if isinstance(value, dict):
+            return {key: array(item) for key, item in value.items()}
+        return value
+
+    return tuple(array(value) for value in message)
+
+
 def main(argv: Sequence[str]) -> None:
     """The writer process: `python -m scenarios.recording_writer INBOX_FD OUTBOX_FD`."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -307,7 +345,10 @@ def main(argv: Sequence[str]) -> None:
         with contextlib.suppress(OSError):  # the parent is gone: finish the files anyway
             outbox.send(answer)
 
-    serve(inbox.recv, reply, partial(inbox.poll, 0))
+    def receive() -> tuple[Any, ...]:
+        return _with_arrays(inbox.recv(), inbox.recv_bytes)
+
+    serve(receive, reply, partial(inbox.poll, 0))
     outbox.close()
     # Every file is closed: skip the interpreter's and Rerun's teardown (0.27 s measured).
     os._exit(0)
@@ -405,10 +446,15 @@ class ProcessWriter(Writer):
         os.close(inbox_r)  # the writer's ends: only it holds them now, so each end sees EOF
         os.close(outbox_w)
         self._inbox = multiprocessing.connection.Connection(inbox_w, readable=False)
+        self._sending = threading.Lock()
         self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
 
     def _put(self, message: tuple[Any, ...]) -> None:
-        self._inbox.send(message)
+        head, arrays = _without_arrays(message)
+        with self._sending:  # a message's frames go together
+            self._inbox.send(head)
+            for array in arrays:
+                self._inbox.send_bytes(array.reshape(-1).view(np.uint8).data)  # empty too
 
     def _get(self, timeout: float) -> tuple[Any, ...] | None:
         try:
@@ -536,4 +582,8 @@ def _stop_writer() -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    # Run as the imported module, not as __main__: the parent pickles this module's classes
+    # (`_Frame`), and they must be the ones the writer's code tests for.
+    from scenarios.recording_writer import main as run_writer
+
+    run_writer(sys.argv[1:])

@@ -233,3 +233,35 @@ def test_the_thread_writer_gets_copies_of_the_buffers() -> None:
     buffer[:], pixels[:] = 1, 7
     assert not detached[2].any() and not detached[3]["pixels"].any()
     assert detached[3]["quality"] == 80 and detached[4] == "text"
+
+
+def test_arrays_travel_as_frames_of_their_own() -> None:
+    """A message's arrays (in dicts too, empty ones too) leave it as frames written from
+    their memory and come back in order, with their shapes and dtypes."""
+    message = ("poses", 3, np.arange(12, dtype=np.float32).reshape(2, 2, 3),
+               {"arrays": {"a": np.zeros((0, 3)), "b": np.arange(5, dtype=np.int32)[::2]},
+                "n": 4}, "text")
+    head, arrays = recording_writer._without_arrays(message)
+    assert not any(isinstance(v, np.ndarray) for v in head) and len(arrays) == 3
+    frames = iter([a.tobytes() for a in arrays])
+    back = recording_writer._with_arrays(head, lambda: next(frames))
+    np.testing.assert_array_equal(back[2], message[2])
+    assert back[2].dtype == np.float32 and back[3]["n"] == 4 and back[4] == "text"
+    assert back[3]["arrays"]["a"].shape == (0, 3)
+    np.testing.assert_array_equal(back[3]["arrays"]["b"], [0, 2, 4])
+
+
+def test_a_scene_model_draws_as_its_model_does() -> None:
+    """The writer draws a `SceneModel` (what recorders send) as it would the MuJoCo model."""
+    from scenarios.recording_scene import SceneModel, moving_bodies, name_of, scene_shapes
+
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "assets" / "scene.xml"))
+    scene = SceneModel(**SceneModel.of(model).fields())
+    assert moving_bodies(scene) == moving_bodies(model)
+    assert [name_of(scene, "body", b) for b in range(model.nbody)] == \
+        [name_of(model, "body", b) for b in range(model.nbody)]
+    drawn = [(s.entity, s.body, s.pos, s.quat_xyzw) for s in scene_shapes(scene)]
+    assert drawn == [(s.entity, s.body, s.pos, s.quat_xyzw) for s in scene_shapes(model)]
+    assert len(drawn) > 20
+    with pytest.raises(AttributeError, match="no 'jnt_range'"):
+        _ = scene.jnt_range
