@@ -134,8 +134,8 @@ class Recorder:
             return
         self._buffered = 0
         self._sent += rows
-        # every body, contiguous: the pipe's pickler copies a slice 10x faster than a gather
-        # of the moving ones (~24 against ~240 us a batch); the writer picks them
+        # every body: contiguous slices go to the writer straight from these buffers (a
+        # gather of the moving bodies was a copy more, ~50 us a batch); the writer picks them
         self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
                     self._times[:rows]))
 

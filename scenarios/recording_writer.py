@@ -313,7 +313,7 @@ def _without_arrays(message: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[np.
     arrays: list[np.ndarray] = []
 
     def frame(value: Any) -> Any:
-        if isinstance(value, np.ndarray):
+        if isinstance(value, np.ndarray) and not value.dtype.hasobject:  # those pickle
             arrays.append(np.ascontiguousarray(value))
             return _Frame(value.shape, value.dtype.str)
         if isinstance(value, dict):

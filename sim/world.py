@@ -286,12 +286,10 @@ class World:
         """At a step where some listener is due: schedule the next due step, then call those
         due now."""
         steps = self.steps
-        if len(self._listeners) == 1:  # the usual case, at every sample: no second loop
-            item = self._listeners[0]
-            rest = steps % item.every
-            self._next_due = steps + item.every - rest
-            if rest == 0:
-                item.fn(self)
+        if len(self._listeners) == 1:  # the usual case, at every sample: no loops
+            item = self._listeners[0]  # due now (steps is a multiple of its interval)
+            self._next_due = steps + item.every
+            item.fn(self)
             return
         self._schedule()
         for item in self._listeners:

@@ -189,3 +189,27 @@ def test_drive_holds_each_row_for_steps_per_row() -> None:
         b.step(3)
     assert a.steps == b.steps == 18
     np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+
+
+def test_listeners_are_called_at_the_multiples_of_their_intervals() -> None:
+    """Each listener runs at the step counts that are multiples of its interval, alone or
+    beside another, added mid-interval or left alone when the other is removed."""
+    world = World.load()
+    seen: dict[str, list[int]] = {"three": [], "five": []}
+
+    def three(w: World) -> None:
+        seen["three"].append(w.steps)
+
+    def five(w: World) -> None:
+        seen["five"].append(w.steps)
+
+    world.step(7)
+    world.add_listener(three, every=3)  # added at step 7: next due at 9
+    world.step(8)
+    world.add_listener(five, every=5)
+    world.step(16)
+    world.remove_listener(three)
+    world.step(9)
+    assert seen["three"] == [9, 12, 15, 18, 21, 24, 27, 30]
+    assert seen["five"] == [20, 25, 30, 35, 40]
+    assert world.steps == 40
