@@ -72,27 +72,18 @@ class WriterError(RuntimeError):
 # -- the writer's side ---------------------------------------------------------------------
 
 
-class _Index:
-    """A time column as ``send_columns`` takes it, from an Arrow array already built."""
+class _Prebuilt:
+    """An Arrow array already built, as ``send_columns`` takes an index column (`key`: the
+    timeline's name) or a component column (`key`: its descriptor)."""
 
-    def __init__(self, timeline: str, times: Any) -> None:
-        self._timeline, self._times = timeline, times
+    def __init__(self, key: Any, values: Any) -> None:
+        self._key, self._values = key, values
 
-    def timeline_name(self) -> str:
-        return self._timeline
-
-    def as_arrow_array(self) -> Any:
-        return self._times
-
-
-class _Column:
-    """A component column as ``send_columns`` takes it, from an Arrow array already built."""
-
-    def __init__(self, descriptor: Any, values: Any) -> None:
-        self._descriptor, self._values = descriptor, values
+    def timeline_name(self) -> Any:
+        return self._key
 
     def component_descriptor(self) -> Any:
-        return self._descriptor
+        return self._key
 
     def as_arrow_array(self) -> Any:
         return self._values
@@ -187,13 +178,10 @@ class Session:
             unit, pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))
         for start, end in itertools.pairwise(bounds):
             length = end - start
-            columns: list[Any] = [_Column(translation, xyz_array.slice(start, length)),
-                                  _Column(quaternion, xyzw_array.slice(start, length))]
-            self.rec.send_columns(
-                self.entities[bodies[start]],
-                indexes=[_Index(TIMELINE, time_array.slice(start, length))],
-                columns=columns,
-            )
+            index: list[Any] = [_Prebuilt(TIMELINE, time_array.slice(start, length))]
+            columns: list[Any] = [_Prebuilt(translation, xyz_array.slice(start, length)),
+                                  _Prebuilt(quaternion, xyzw_array.slice(start, length))]
+            self.rec.send_columns(self.entities[bodies[start]], indexes=index, columns=columns)
 
     def _descriptors(self) -> tuple[Any, Any]:
         """The component descriptors of Transform3D's translation and quaternion."""
