@@ -1,10 +1,21 @@
-"""The small game the game tests vary one field of (imported by test_game*.py)."""
+"""The small game the game tests vary one field of (imported by test_game*.py), and the
+block states the policy tests start from."""
 
 from __future__ import annotations
 
 import math
+from functools import cache
 
+from ppbr.blocks import parse_state
+from ppbr.blocks.group import Canonical
 from ppbr.game import AssistanceGame
+
+
+@cache
+def state(name: str) -> Canonical:
+    """A named block state, parsed when a test first asks: not at import, where a mutant that
+    broke parsing would break collection instead of failing tests."""
+    return parse_state(name)
 
 
 def make(**changes: object) -> AssistanceGame:
