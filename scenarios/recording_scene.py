@@ -152,8 +152,8 @@ def xyzw(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float, 
 def texture_mean(model: Any, mat: int, means: dict[int, np.ndarray | None] | None = None
                  ) -> np.ndarray | None:
     """Mean RGB (0..1) of a material's texture, or None if it has none. `means` keeps each
-    texture's mean once computed (a scene's floor texture costs ~1 ms a pass, and every geom
-    of its material asks)."""
+    texture's mean once computed (every geom of its material asks; the scene's 512x512 floor
+    took 0.37 ms a pass, 3.5 ms as the float mean this replaced)."""
     texid = np.asarray(model.mat_texid[mat]).reshape(-1)
     textures = [int(t) for t in texid if int(t) >= 0]
     if not textures:
@@ -165,7 +165,7 @@ def texture_mean(model: Any, mat: int, means: dict[int, np.ndarray | None] | Non
     size = int(model.tex_width[tex]) * int(model.tex_height[tex]) * channels
     pixels = np.asarray(model.tex_data[adr : adr + size]).reshape(-1, channels)
     mean = None
-    if channels >= 3:  # exact integer sums, a channel at a time: 10x a strided float mean
+    if channels >= 3:  # exact integer sums, a channel at a time
         sums = [int(pixels[:, c].sum(dtype=np.uint64)) for c in range(3)]
         mean = np.array(sums, dtype=float) / (len(pixels) * 255.0)
     if means is not None:

@@ -103,6 +103,7 @@ class Session:
         model = self.model = SceneModel(**model) if isinstance(model, dict) else model
         self.goals, self.true_goal = tuple(goals), true_goal
         self.bodies = moving_bodies(model)
+        self._columns = np.asarray(self.bodies, dtype=np.intp)  # of a batch's every-body rows
         self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
@@ -153,12 +154,12 @@ class Session:
         that moved in it.
 
         The Arrow columns are built once for the whole batch, body after body, and each body
-        sends its slice of them (zero-copy): building them per body through
-        ``Transform3D.columns`` and ``TimeColumn`` cost ~0.2 ms a body, 3x Rerun's own send.
+        sends its slice of them (zero-copy): a send of 240 rows built through
+        ``Transform3D.columns`` and ``TimeColumn`` cost 0.25-0.37 ms, Rerun's own part 0.06.
         """
         import pyarrow as pa  # here, not at the top: the recorders' process never needs it
 
-        pos, quat = pos[:, self.bodies], quat[:, self.bodies]
+        pos, quat = pos[:, self._columns], quat[:, self._columns]
         moved = self.moved(pos, quat)
         bodies, samples = np.nonzero(moved.T)  # body-major: each body's samples contiguous
         count = len(samples)
