@@ -104,6 +104,18 @@ class SceneModel:
         return {"nbody": self.nbody, "ngeom": self.ngeom, "body_names": self.body_names,
                 "geom_names": self.geom_names, "arrays": self._arrays}
 
+    def digest(self) -> bytes:
+        """A fingerprint of everything drawn of the scene (its sizes, names and arrays)."""
+        import hashlib
+
+        h = hashlib.sha1(repr((self.nbody, self.ngeom, self.body_names, self.geom_names))
+                         .encode())
+        for name in SCENE_ARRAYS:
+            array = np.ascontiguousarray(self._arrays[name])
+            h.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
+            h.update(array.data)
+        return h.digest()
+
     def name(self, kind: str, index: int) -> str:
         """The name of body or geom `index` ("" if it has none)."""
         return (self.body_names if kind == "body" else self.geom_names)[index]

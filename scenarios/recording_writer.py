@@ -54,6 +54,14 @@ from scenarios.recording_scene import (
 PIPE_BYTES = 1 << 20
 """The pipe's kernel buffer (Linux allows 1 MiB unprivileged): a turn's pose batch (~0.5 MB)
 goes in without waiting for the writer to read."""
+BATCHER_TICK_S = 3600.0
+"""Rerun's batcher flushes on this tick (its default: 0.2 s), besides our checkpoints and the
+close. Each tick wakes the writer's CPU, which slows the physics on the other one (a process
+that only woke every 5 ms slowed a bare episode by 1-4 %), and Rerun keeps a finished stream's
+batcher thread alive, ticking, for as long as the writer runs: after 3 recordings the idle
+writer woke 15 times a second, with this tick not at all."""
+STATIC_SCENES_KEPT = 8
+"""Scenes whose static chunks a writer keeps (a sweep draws one or two: a gripper each)."""
 CLOSE_TIMEOUT_S = 120.0
 """How long `close` waits for the writer to finish a file (it is usually milliseconds)."""
 EXIT_TIMEOUT_S = 5.0
@@ -89,6 +97,21 @@ class _Prebuilt:
         return self._values
 
 
+_STATIC_CHUNKS: dict[tuple[Any, ...], list[Any]] = {}
+"""This writer's static chunks by scene and goals: a recording of a scene drawn before sends
+the same chunks again (drawing the corrigibility scene cost the writer 15.7 ms of CPU a
+recording, of which building the archetypes and logging them was ~11 ms)."""
+
+
+def _static_chunk(entity: str, *archetypes: Any) -> Any:
+    """One static row of `archetypes` on `entity`, as a chunk that any stream can be sent."""
+    import rerun as rr
+
+    columns = [batch.partition([len(batch.as_arrow_array())])
+               for archetype in archetypes for batch in archetype.as_component_batches()]
+    return rr.chunk.Chunk.from_columns(entity, indexes=[], columns=columns)
+
+
 class Session:
     """One recording: its stream, the bodies' last written pose cells, its row count."""
 
@@ -108,34 +131,50 @@ class Session:
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
         self._pose_descriptors: tuple[Any, Any] | None = None
-        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id,
+                                      batcher_config=rr.ChunkBatcherConfig(
+                                          flush_tick=BATCHER_TICK_S))
         self.rec.save(path, default_blueprint=default_blueprint(self.goals, scene_eye, camera))
         self._log_static_scene()
 
     def _log_static_scene(self) -> None:
-        rr, rec, model = self.rr, self.rec, self.model
-        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        scene = self.model if isinstance(self.model, SceneModel) else SceneModel.of(self.model)
+        key = (scene.digest(), self.goals, self.true_goal)
+        chunks = _STATIC_CHUNKS.get(key)
+        if chunks is None:
+            chunks = self._static_chunks()
+            if len(_STATIC_CHUNKS) >= STATIC_SCENES_KEPT:
+                _STATIC_CHUNKS.pop(next(iter(_STATIC_CHUNKS)))  # the oldest
+            _STATIC_CHUNKS[key] = chunks
+        self.rr.send_chunks(chunks, recording=self.rec)
+
+    def _static_chunks(self) -> list[Any]:
+        """The world's axes, the geoms in their bodies' frames, the poses of the bodies that
+        never move, and the belief series' styles."""
+        rr, model = self.rr, self.model
+        chunks = [_static_chunk(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP)]
         for shape in scene_shapes(model):
-            rec.log(shape.entity,
-                    rr.Transform3D(translation=shape.pos, quaternion=shape.quat_xyzw),
-                    shape.archetype, static=True)
+            chunks.append(_static_chunk(
+                shape.entity, rr.Transform3D(translation=shape.pos, quaternion=shape.quat_xyzw),
+                shape.archetype))
         moving = set(self.bodies)
         for body in range(1, model.nbody):
             if body in moving:
                 continue
             pos, quat = static_world_pose(model, body)  # model poses composed upwards
-            rec.log(f"{BODIES}/{name_of(model, 'body', body)}",
-                    rr.Transform3D(translation=pos, quaternion=quat), static=True)
+            chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
+                                        rr.Transform3D(translation=pos, quaternion=quat)))
         for level in ("r1", "r3"):
             for i, goal in enumerate(self.goals):
                 mark = " (true goal)" if goal == self.true_goal else ""
                 name, color = f"{level.upper()} b({goal}){mark}", belief_color(level, i)
-                rec.log(f"{BELIEF}/{level}/{goal}",
-                        rr.SeriesLines(names=[name], colors=[color], widths=[2.0],
-                                       interpolation_mode="StepAfter"),
-                        rr.SeriesPoints(names=[name], colors=[color],
-                                        markers=[BELIEF_MARKERS[level]], marker_sizes=[4.0]),
-                        static=True)
+                chunks.append(_static_chunk(
+                    f"{BELIEF}/{level}/{goal}",
+                    rr.SeriesLines(names=[name], colors=[color], widths=[2.0],
+                                   interpolation_mode="StepAfter"),
+                    rr.SeriesPoints(names=[name], colors=[color],
+                                    markers=[BELIEF_MARKERS[level]], marker_sizes=[4.0])))
+        return chunks
 
     def moved(self, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
         """(rows, bodies): whether each sample is written for each body.
@@ -426,7 +465,8 @@ class ProcessWriter(Writer):
             import fcntl
 
             fcntl.fcntl(inbox_w, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p),
+                   RERUN_FLUSH_TICK_SECS=str(BATCHER_TICK_S))  # the blueprints' streams too
         self._process = subprocess.Popen(
             [sys.executable, "-m", "scenarios.recording_writer", str(inbox_r), str(outbox_w)],
             pass_fds=(inbox_r, outbox_w), env=env, stdin=subprocess.DEVNULL,

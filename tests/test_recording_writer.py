@@ -4,6 +4,7 @@ file."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -18,6 +19,7 @@ import pytest
 import rerun as rr
 
 from scenarios import recording, recording_writer
+from scenarios.recording_scene import SceneModel
 
 TINY = """
 <mujoco>
@@ -265,3 +267,68 @@ def test_a_scene_model_draws_as_its_model_does() -> None:
     assert len(drawn) > 20
     with pytest.raises(AttributeError, match="no 'jnt_range'"):
         _ = scene.jnt_range
+
+
+def _static_rows(path: Path) -> dict[tuple[str, str], list]:
+    """Every static component's values, by entity and column (row ids left out)."""
+    rows = {}
+    for chunk in rr.chunk.RrdReader(path).stream():
+        if chunk.is_static and not chunk.entity_path.startswith("/__properties"):
+            batch = chunk.to_record_batch()
+            for name in batch.schema.names:
+                if "RowId" not in name:
+                    rows[(chunk.entity_path, name)] = batch.column(name).to_pylist()
+    return rows
+
+
+def test_a_scene_drawn_before_is_sent_as_the_same_chunks(tmp_path: Path) -> None:
+    """A second recording of a scene reuses the static chunks the first built, and its file
+    holds the same static data; other goals, or another scene, build their own."""
+    recording_writer._STATIC_CHUNKS.clear()
+    model = mujoco.MjModel.from_xml_string(TINY)
+    recording_writer.Session(str(tmp_path / "a.rrd"), model, "t", None, ("T", "L"), "T",
+                             None, False).close()
+    assert len(recording_writer._STATIC_CHUNKS) == 1
+    cached = next(iter(recording_writer._STATIC_CHUNKS.values()))
+    scene = SceneModel.of(model).fields()  # as recorders send it
+    recording_writer.Session(str(tmp_path / "b.rrd"), scene, "t", None, ("T", "L"), "T",
+                             None, False).close()
+    assert len(recording_writer._STATIC_CHUNKS) == 1
+    assert next(iter(recording_writer._STATIC_CHUNKS.values())) is cached
+    first = _static_rows(tmp_path / "a.rrd")
+    assert first == _static_rows(tmp_path / "b.rrd")
+    assert ("/world/bodies/box/box", "Boxes3D:half_sizes") in first
+    assert ("/belief/r3/T", "SeriesLines:names") in first
+    recording_writer.Session(str(tmp_path / "c.rrd"), model, "t", None, ("T",), "T", None,
+                             False).close()
+    moved = mujoco.MjModel.from_xml_string(TINY.replace("0.05 0.05 0.05", "0.05 0.05 0.06"))
+    recording_writer.Session(str(tmp_path / "d.rrd"), moved, "t", None, ("T", "L"), "T",
+                             None, False).close()
+    assert len(recording_writer._STATIC_CHUNKS) == 3
+    assert ("/belief/r3/L", "SeriesLines:names") not in _static_rows(tmp_path / "c.rrd")
+    box = _static_rows(tmp_path / "d.rrd")[("/world/bodies/box/box", "Boxes3D:half_sizes")]
+    assert np.allclose(box, [[[0.05, 0.05, 0.06]]])
+
+
+def _wakeups(pid: int) -> int:
+    """Voluntary context switches of every thread of a process so far (Linux)."""
+    total = 0
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        with contextlib.suppress(OSError):
+            status = (task / "status").read_text()
+            total += int(status.split("voluntary_ctxt_switches:")[1].split()[0])
+    return total
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads Linux's /proc")
+def test_an_idle_writer_stays_asleep(tmp_path: Path) -> None:
+    """Once its recordings are closed the writer does not wake: each wake-up of its CPU slows
+    the physics on the other one, and Rerun's stream threads, which outlive their streams,
+    ticked five times a second each with Rerun's default batching."""
+    for name in ("a.rrd", "b.rrd", "c.rrd"):
+        _record(tmp_path / name, steps=40)
+    pid = recording_writer.writer()._process.pid
+    time.sleep(0.3)  # the last close's stragglers
+    before = _wakeups(pid)
+    time.sleep(1.0)
+    assert _wakeups(pid) - before <= 2
