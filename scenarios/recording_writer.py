@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import gc
 import itertools
 import multiprocessing
 import multiprocessing.connection
@@ -134,6 +135,9 @@ class Session:
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id,
                                       batcher_config=rr.ChunkBatcherConfig(
                                           flush_tick=BATCHER_TICK_S))
+        # sim_time only: the writer's wall clock (Rerun's log_time) means nothing to a reader,
+        # and its columns were a third of the file's footer (which closing the file computes)
+        self.rec.set_log_time_enabled(False)
         self.rec.save(path, default_blueprint=default_blueprint(self.goals, scene_eye, camera))
         self._log_static_scene()
 
@@ -366,6 +370,14 @@ def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[A
 def main(argv: Sequence[str]) -> None:
     """The writer process: `python -m scenarios.recording_writer INBOX_FD OUTBOX_FD`."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # What every recording needs, imported now, while the parent builds its world (~0.5 s);
+    # then the objects made so far are left out of the garbage collector's passes, which
+    # were ~6 % of the writer's CPU.
+    import pyarrow  # noqa: F401
+    import rerun.blueprint  # noqa: F401
+    import trimesh  # noqa: F401
+
+    gc.freeze()
     inbox = multiprocessing.connection.Connection(int(argv[0]), writable=False)
     outbox = multiprocessing.connection.Connection(int(argv[1]), readable=False)
 
@@ -466,7 +478,8 @@ class ProcessWriter(Writer):
 
             fcntl.fcntl(inbox_w, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p),
-                   RERUN_FLUSH_TICK_SECS=str(BATCHER_TICK_S))  # the blueprints' streams too
+                   RERUN_FLUSH_TICK_SECS=str(BATCHER_TICK_S),  # the blueprints' streams too
+                   OPENBLAS_NUM_THREADS="1")  # one CPU: BLAS threads would only spin on it
         self._process = subprocess.Popen(
             [sys.executable, "-m", "scenarios.recording_writer", str(inbox_r), str(outbox_w)],
             pass_fds=(inbox_r, outbox_w), env=env, stdin=subprocess.DEVNULL,

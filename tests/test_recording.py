@@ -221,7 +221,7 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     timelines = {name for (entity, static), cs in chunks.items() if not static
                  for c in cs for name in c.to_record_batch().schema.names
                  if name in ("step", "sim_time", "log_time", "log_tick")}
-    assert timelines == {"sim_time", "log_time"}  # the SDK adds log_time
+    assert timelines == {"sim_time"}  # not the SDK's log_time: the writer's wall clock
     # poses from t = 0, at most at the 60 Hz rate, and the hand's among them
     samples = result.sim_seconds * 60  # 55.6 Hz: a sample every 6 steps of 3 ms
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
