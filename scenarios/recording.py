@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.pose_arena import ArenaError
 from scenarios.recording_scene import (
     BELIEF,
     CAMERA,
@@ -78,10 +79,17 @@ class Recorder:
         self._goals = tuple(goals)
         self._true_goal = true_goal
         self._flush_every = flush_every
-        self._times = np.empty(flush_every, dtype=np.float64)
-        # float32, as the file stores them: half the bytes through the pipe
-        self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float32)
-        self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float32)
+        self._writer = writer()
+        # float32, as the file stores them; in memory the writer reads, where it shares some
+        self._slots = self._writer.pose_slots(flush_every, model.nbody)
+        self._slot = 0
+        if self._slots is not None:
+            first = self._slots[0]
+            self._times, self._pos, self._quat = first.times, first.pos, first.quat
+        else:
+            self._times = np.empty(flush_every, dtype=np.float64)
+            self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float32)
+            self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float32)
         self._data: Any = None  # the MjData last sampled, and views of its poses
         self._xpos = self._xquat = np.empty(0)
         self._buffered = 0
@@ -91,7 +99,6 @@ class Recorder:
         self._beliefs: dict[str, float] = {}
         self._closed = False
         self._checkpoints = 0  # sent so far; the writer answers each once it is on disk
-        self._writer = writer()
         self._sid = self._writer.session()
         self._send(("open", self._sid, str(self.path), SceneModel.of(model).fields(),
                     application_id, recording_id, self._goals, true_goal, scene_eye, camera))
@@ -134,6 +141,16 @@ class Recorder:
             return
         self._buffered = 0
         self._sent += rows
+        if self._slots is not None:  # the writer reads the slot; we fill the other one
+            self._send(("poses", self._sid, self._slots[self._slot].send(rows)))
+            self._slot ^= 1
+            slot = self._slots[self._slot]
+            try:
+                slot.wait_free(lambda: self._writer.alive)
+            except ArenaError as exc:
+                raise RuntimeError(f"the recording of {self.path} failed: {exc}") from exc
+            self._times, self._pos, self._quat = slot.times, slot.pos, slot.quat
+            return
         # every body: contiguous slices go to the writer straight from these buffers (a
         # gather of the moving bodies was a copy more, ~50 us a batch); the writer picks them
         self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
@@ -260,6 +277,8 @@ class Recorder:
                 raise RuntimeError(f"the recording of {self.path} failed: {exc}") from exc
             finally:
                 self._writer.forget(self._sid)
+                if self._slots is not None:  # read by now, or the writer is gone
+                    self._writer.give_slots(self._slots)
         error = answer[3] if answer[0] == "closed" else answer[2]
         if answer[0] == "closed":
             self._rows = int(answer[2])

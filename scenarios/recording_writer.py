@@ -19,6 +19,7 @@ import atexit
 import contextlib
 import gc
 import itertools
+import mmap
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -34,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.pose_arena import Arena, PoseSlot, SlotRef, read_slot, release_slot
 from scenarios.recording_scene import (
     BELIEF,
     BELIEF_MARKERS,
@@ -368,7 +370,8 @@ def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[A
 
 
 def main(argv: Sequence[str]) -> None:
-    """The writer process: `python -m scenarios.recording_writer INBOX_FD OUTBOX_FD`."""
+    """The writer process: `python -m scenarios.recording_writer INBOX_FD OUTBOX_FD
+    [ARENA_FD ARENA_BYTES]`."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # What every recording needs, imported now, while the parent builds its world (~0.5 s);
     # then the objects made so far are left out of the garbage collector's passes, which
@@ -385,8 +388,18 @@ def main(argv: Sequence[str]) -> None:
         with contextlib.suppress(OSError):  # the parent is gone: finish the files anyway
             outbox.send(answer)
 
+    arena = mmap.mmap(int(argv[2]), int(argv[3])) if len(argv) > 3 else None
+    shared = memoryview(arena) if arena is not None else None
+    read: list[SlotRef] = []  # the slot of the message served last: read once it returns
+
     def receive() -> tuple[Any, ...]:
-        return _with_arrays(inbox.recv(), inbox.recv_bytes)
+        if read and shared is not None:
+            release_slot(shared, read.pop())
+        message = _with_arrays(inbox.recv(), inbox.recv_bytes)
+        if message[0] == "poses" and isinstance(message[2], SlotRef) and shared is not None:
+            read.append(message[2])
+            return (*message[:2], *read_slot(shared, message[2]))
+        return message
 
     serve(receive, reply, partial(inbox.poll, 0))
     outbox.close()
@@ -408,6 +421,14 @@ class Writer:
 
     def _put(self, message: tuple[Any, ...]) -> None:
         raise NotImplementedError
+
+    def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
+        """Two shared pose buffers for a recorder, if this writer shares memory (see
+        `scenarios.pose_arena`); a "poses" message may then carry a `SlotRef` of one."""
+        return None
+
+    def give_slots(self, slots: tuple[PoseSlot, PoseSlot]) -> None:
+        """Take back a closed recorder's slots."""
 
     def _get(self, timeout: float) -> tuple[Any, ...] | None:
         """The next answer, or None if none arrives within `timeout` seconds."""
@@ -480,13 +501,20 @@ class ProcessWriter(Writer):
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p),
                    RERUN_FLUSH_TICK_SECS=str(BATCHER_TICK_S),  # the blueprints' streams too
                    OPENBLAS_NUM_THREADS="1")  # one CPU: BLAS threads would only spin on it
+        self._arena = Arena.create()
+        args, fds = [str(inbox_r), str(outbox_w)], [inbox_r, outbox_w]
+        if self._arena is not None:
+            args += [str(self._arena.fd), str(self._arena.size)]
+            fds.append(self._arena.fd)
         self._process = subprocess.Popen(
-            [sys.executable, "-m", "scenarios.recording_writer", str(inbox_r), str(outbox_w)],
-            pass_fds=(inbox_r, outbox_w), env=env, stdin=subprocess.DEVNULL,
+            [sys.executable, "-m", "scenarios.recording_writer", *args],
+            pass_fds=fds, env=env, stdin=subprocess.DEVNULL,
             preexec_fn=partial(_writer_start, _writer_cpu()),
         )
         os.close(inbox_r)  # the writer's ends: only it holds them now, so each end sees EOF
         os.close(outbox_w)
+        if self._arena is not None:
+            os.close(self._arena.fd)  # both map it: the memory lives until both are gone
         self._inbox = multiprocessing.connection.Connection(inbox_w, readable=False)
         self._sending = threading.Lock()
         self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
@@ -497,6 +525,13 @@ class ProcessWriter(Writer):
             self._inbox.send(head)
             for array in arrays:
                 self._inbox.send_bytes(array.reshape(-1).view(np.uint8).data)  # empty too
+
+    def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
+        return self._arena.take(capacity, bodies) if self._arena is not None else None
+
+    def give_slots(self, slots: tuple[PoseSlot, PoseSlot]) -> None:
+        if self._arena is not None:
+            self._arena.give(slots)
 
     def _get(self, timeout: float) -> tuple[Any, ...] | None:
         try:

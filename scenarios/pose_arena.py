@@ -1,0 +1,155 @@
+"""Pose buffers shared by the recorders and their writer process (Linux: a memfd).
+
+A recorder samples body poses straight into a slot of the arena and sends the writer only
+the slot's place: a pose batch (240 samples of 26 bodies, 177 KB) cost the episode 170-280 us
+through the pipe, a copy into the kernel and one out of it. Each recorder takes two slots and
+fills one while the writer reads the other.
+
+A slot is a 64-byte header, whose first word is 1 while the writer may still read the slot
+(the recorder sets it before it sends the slot, the writer clears it once the batch is
+read), then the sample times (float64), positions (float32, samples x bodies x 3) and
+quaternions (float32, samples x bodies x 4).
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+ARENA_BYTES = 8 << 20
+"""The arena's size: 22 recorders of the corrigibility scene at once (two 177 KB slots each);
+a recorder that finds no room sends its batches through the pipe."""
+HEADER_BYTES = 64
+ALIGN = 64
+BUSY_WAIT_S = 30.0
+"""Longest wait for the writer to hand a slot back (it reads a batch in about a millisecond)."""
+
+
+class ArenaError(RuntimeError):
+    """The writer kept a slot past `BUSY_WAIT_S`."""
+
+
+@dataclass(frozen=True)
+class SlotRef:
+    """Where a batch is: the slot's offset and shape, and the samples it holds."""
+
+    offset: int
+    capacity: int
+    bodies: int
+    rows: int
+
+
+def slot_bytes(capacity: int, bodies: int) -> int:
+    """The bytes of a slot of `capacity` samples of `bodies` bodies, aligned."""
+    size = HEADER_BYTES + capacity * 8 + capacity * bodies * 7 * 4
+    return -(-size // ALIGN) * ALIGN
+
+
+def _views(buffer: memoryview, offset: int, capacity: int, bodies: int
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The slot's busy word, times, positions and quaternions, as arrays over `buffer`."""
+    busy = np.frombuffer(buffer, np.uint64, 1, offset)
+    at = offset + HEADER_BYTES
+    times = np.frombuffer(buffer, np.float64, capacity, at)
+    at += capacity * 8
+    pos = np.frombuffer(buffer, np.float32, capacity * bodies * 3, at).reshape(capacity, bodies, 3)
+    at += capacity * bodies * 3 * 4
+    quat = np.frombuffer(buffer, np.float32, capacity * bodies * 4, at).reshape(capacity, bodies, 4)
+    return busy, times, pos, quat
+
+
+class PoseSlot:
+    """One slot, on the recorder's side: arrays to sample into, and its hand-over."""
+
+    def __init__(self, buffer: memoryview, offset: int, capacity: int, bodies: int) -> None:
+        self.offset, self.capacity, self.bodies = offset, capacity, bodies
+        self._busy, self.times, self.pos, self.quat = _views(buffer, offset, capacity, bodies)
+        self._busy[0] = 0  # the memory was free: whatever lies there is an old slot's data
+
+    def send(self, rows: int) -> SlotRef:
+        """Mark the slot as the writer's until it has read `rows` samples (call, then send
+        the returned reference)."""
+        self._busy[0] = 1
+        return SlotRef(self.offset, self.capacity, self.bodies, rows)
+
+    def wait_free(self, alive: Callable[[], bool] = lambda: True,
+                  timeout: float = BUSY_WAIT_S) -> None:
+        """Return once the writer has read the slot's last batch (raises ArenaError if it
+        takes longer than `timeout` or `alive()` says the writer is gone)."""
+        if not self._busy[0]:
+            return
+        deadline = time.monotonic() + timeout
+        while self._busy[0]:
+            if not alive():
+                raise ArenaError("the writer exited before it read a pose batch")
+            if time.monotonic() > deadline:
+                raise ArenaError(f"the writer kept a pose slot for over {timeout:g} s")
+            time.sleep(50e-6)
+
+
+class Arena:
+    """The shared memory and, on the recorders' side, which of it is taken."""
+
+    def __init__(self, fd: int, size: int) -> None:
+        self.fd, self.size = fd, size
+        self._map = mmap.mmap(fd, size)
+        self.buffer = memoryview(self._map)
+        self._free: list[tuple[int, int]] = [(0, size)]  # (offset, length), by offset
+        self._lock = threading.Lock()
+
+    @classmethod
+    def create(cls, size: int = ARENA_BYTES) -> Arena | None:
+        """A new arena to share with a child process (None where memfds are missing)."""
+        if not hasattr(os, "memfd_create"):
+            return None
+        try:
+            fd = os.memfd_create("ppbr-poses", 0)  # inheritable only through pass_fds
+            os.ftruncate(fd, size)
+        except OSError:
+            return None
+        return cls(fd, size)
+
+    def take(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
+        """Two slots for a recorder, or None if the arena has no room for them."""
+        need = slot_bytes(capacity, bodies)
+        with self._lock:
+            for i, (offset, length) in enumerate(self._free):
+                if length >= 2 * need:
+                    self._free[i] = (offset + 2 * need, length - 2 * need)
+                    break
+            else:
+                return None
+        return (PoseSlot(self.buffer, offset, capacity, bodies),
+                PoseSlot(self.buffer, offset + need, capacity, bodies))
+
+    def give(self, slots: tuple[PoseSlot, PoseSlot]) -> None:
+        """Return a recorder's two slots (once the writer has read them)."""
+        offset = slots[0].offset
+        length = 2 * slot_bytes(slots[0].capacity, slots[0].bodies)
+        with self._lock:
+            self._free.append((offset, length))
+            self._free.sort()
+            merged: list[tuple[int, int]] = []
+            for start, size in self._free:
+                if merged and merged[-1][0] + merged[-1][1] == start:
+                    merged[-1] = (merged[-1][0], merged[-1][1] + size)
+                else:
+                    merged.append((start, size))
+            self._free = merged
+
+
+def read_slot(buffer: memoryview, ref: SlotRef) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """On the writer's side: the batch's positions, quaternions and times (views)."""
+    _, times, pos, quat = _views(buffer, ref.offset, ref.capacity, ref.bodies)
+    return pos[:ref.rows], quat[:ref.rows], times[:ref.rows]
+
+
+def release_slot(buffer: memoryview, ref: SlotRef) -> None:
+    """On the writer's side: the batch is read; the recorder may fill the slot again."""
+    np.frombuffer(buffer, np.uint64, 1, ref.offset)[0] = 0

@@ -1,0 +1,109 @@
+"""The shared pose buffers: slots that do not overlap, their hand-over, and a writer that
+reads them."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from scenarios import pose_arena, recording, recording_writer
+from scenarios.pose_arena import Arena, ArenaError, read_slot, release_slot
+
+needs_memfd = pytest.mark.skipif(not hasattr(os, "memfd_create"), reason="Linux memfds")
+
+
+@needs_memfd
+def test_slots_do_not_overlap_and_come_back() -> None:
+    arena = Arena.create(size=64 * 1024)
+    assert arena is not None
+    first = arena.take(16, 5)
+    second = arena.take(16, 5)
+    assert first is not None and second is not None
+    need = pose_arena.slot_bytes(16, 5)
+    offsets = sorted(s.offset for s in (*first, *second))
+    assert offsets == [0, need, 2 * need, 3 * need]
+    assert arena.take(1000, 5) is None  # no room: the recorder sends through the pipe
+    arena.give(first)
+    arena.give(second)
+    assert arena._free == [(0, 64 * 1024)]  # merged back into one
+
+
+@needs_memfd
+def test_a_slot_is_the_writers_until_it_is_read() -> None:
+    arena = Arena.create(size=64 * 1024)
+    assert arena is not None
+    slots = arena.take(8, 3)
+    assert slots is not None
+    slot = slots[0]
+    slot.pos[:2] = np.arange(18, dtype=np.float32).reshape(2, 3, 3)
+    slot.times[:2] = [0.0, 0.5]
+    ref = slot.send(2)
+    pos, _, times = read_slot(arena.buffer, ref)
+    np.testing.assert_array_equal(pos, slot.pos[:2])
+    np.testing.assert_array_equal(times, [0.0, 0.5])
+    with pytest.raises(ArenaError, match="exited"):
+        slot.wait_free(alive=lambda: False)
+    with pytest.raises(ArenaError, match="kept a pose slot"):
+        slot.wait_free(timeout=0.01)
+    release_slot(arena.buffer, ref)
+    slot.wait_free(alive=lambda: False)  # free: returns at once
+
+
+@needs_memfd
+def test_reused_memory_starts_free() -> None:
+    """A slot over memory another recorder's samples filled is free, whatever lies there
+    (a stale busy word once hung the next recorder)."""
+    arena = Arena.create(size=64 * 1024)
+    assert arena is not None
+    big = arena.take(32, 9)
+    assert big is not None
+    for slot in big:
+        slot.pos[:] = 7.0
+        slot.times[:] = 7.0
+    arena.give(big)
+    small = arena.take(8, 2)
+    assert small is not None
+    for slot in small:
+        slot.wait_free(alive=lambda: False)
+
+
+TINY = """
+<mujoco><worldbody><body name="box" pos="0 0 0.5"><freejoint/>
+<geom type="box" size="0.05 0.05 0.05"/></body></worldbody></mujoco>
+"""
+
+
+@needs_memfd
+def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
+    """Through the writer process, the poses travel in the arena and read back as sampled;
+    the recorder's slots go back when it closes."""
+    import rerun as rr
+
+    model = mujoco.MjModel.from_xml_string(TINY)
+    data = mujoco.MjData(model)
+    writer = recording_writer.writer()
+    assert isinstance(writer, recording_writer.ProcessWriter) and writer._arena is not None
+    free = sum(length for _, length in writer._arena._free)
+    rec = recording.Recorder(tmp_path / "a.rrd", model, flush_every=8)
+    assert rec._slots is not None
+    heights = []
+    for _ in range(30):
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        rec.record_pose(data)
+        heights.append(float(data.xpos[1, 2]))
+    taken = free - sum(length for _, length in writer._arena._free)
+    assert taken == 2 * pose_arena.slot_bytes(8, model.nbody)
+    rec.close()
+    assert sum(length for _, length in writer._arena._free) == free
+    written = []
+    for chunk in rr.chunk.RrdReader(tmp_path / "a.rrd").stream():
+        if chunk.entity_path == "/world/bodies/box" and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            written += [row[0][2] for row in batch.column("Transform3D:translation").to_pylist()]
+    assert len(written) == 30  # falling: every sample moved
+    np.testing.assert_allclose(written, heights, rtol=1e-6)
