@@ -243,18 +243,15 @@ class Recorder:
                 labels_at.append([x0 + width / 2, -0.8, 0.0])
                 labels.append(f"{name}{mark}: {overlap}/{len(form)}")
             x0 += max(width, 3) + GOAL_PANEL_GAP
-        self._log(f"{SYMBOLIC}/cells", "Boxes3D", centers=centers,
-                  half_sizes=[[0.46] * 3] * len(centers), colors=colors, fill_mode="solid")
-        self._log(f"{SYMBOLIC}/goals", "Boxes3D", centers=outline_centers,
-                  half_sizes=[[0.5] * 3] * len(outline_centers), colors=outline_colors,
-                  fill_mode="majorwireframe", radii=[0.03])
-        self._log(f"{SYMBOLIC}/labels", "Points3D", positions=labels_at, labels=labels,
-                  radii=[0.05], show_labels=True, colors=[(230, 230, 230)] * len(labels_at))
+        # sizes and styles are the entities' static rows (`SYMBOLIC_STYLES`)
+        self._log(f"{SYMBOLIC}/cells", "Boxes3D", centers=centers, colors=colors)
+        self._log(f"{SYMBOLIC}/goals", "Boxes3D", centers=outline_centers, colors=outline_colors)
+        self._log(f"{SYMBOLIC}/labels", "Points3D", positions=labels_at, labels=labels)
         return outlines
 
     def log_status(self, markdown: str) -> None:
         """The text panel: the symbolic state and the last decision (markdown)."""
-        self._log(STATUS, "TextDocument", text=markdown, media_type="text/markdown")
+        self._log(STATUS, "TextDocument", text=markdown)  # markdown: its static row
 
     def log_image(self, rgb: np.ndarray, jpeg_quality: int = CAMERA_JPEG_QUALITY) -> None:
         """A camera image at the current time, JPEG-compressed (by the writer)."""

@@ -43,6 +43,9 @@ from scenarios.recording_scene import (
     CHECKPOINT_TIMEOUT_S,
     POSE_TOL_M,
     QUAT_TOL,
+    STATUS,
+    SYMBOLIC,
+    SYMBOLIC_STYLES,
     TIMELINE,
     WORLD,
     SceneModel,
@@ -156,7 +159,8 @@ class Session:
 
     def _static_chunks(self) -> list[Any]:
         """The world's axes, the geoms in their bodies' frames, the poses of the bodies that
-        never move, and the belief series' styles."""
+        never move, the symbolic view's and the status panel's styles, and the belief series'
+        styles."""
         rr, model = self.rr, self.model
         chunks = [_static_chunk(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP)]
         for shape in scene_shapes(model):
@@ -170,6 +174,11 @@ class Session:
             pos, quat = static_world_pose(model, body)  # model poses composed upwards
             chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
                                         rr.Transform3D(translation=pos, quaternion=quat)))
+        for name, (kind, style) in SYMBOLIC_STYLES.items():
+            chunks.append(_static_chunk(f"{SYMBOLIC}/{name}",
+                                        getattr(rr, kind).from_fields(**style)))
+        chunks.append(_static_chunk(STATUS, rr.TextDocument.from_fields(
+            media_type="text/markdown")))
         for level in ("r1", "r3"):
             for i, goal in enumerate(self.goals):
                 mark = " (true goal)" if goal == self.true_goal else ""
@@ -245,8 +254,8 @@ class Session:
             raise ValueError(f"cannot log {kind!r}: one of {sorted(LOGGED_KINDS)}")
         if kind == "image":
             archetype = rr.Image(payload["pixels"]).compress(jpeg_quality=payload["quality"])
-        else:
-            archetype = getattr(rr, kind)(**payload)
+        else:  # only the fields given: the others may be the entity's static rows
+            archetype = getattr(rr, kind).from_fields(**payload)
         self.rec.set_time(TIMELINE, duration=at)
         self.rec.log(entity, archetype)
 
