@@ -16,25 +16,15 @@ from __future__ import annotations
 import mmap
 import os
 import threading
-import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 ARENA_BYTES = 8 << 20
 """The arena's size: 22 recorders of the corrigibility scene at once (two 177 KB slots each);
-a recorder that finds no room sends its batches through the pipe."""
+a recorder that finds no room, or both its slots still being read, sends through the pipe."""
 HEADER_BYTES = 64
 ALIGN = 64
-BUSY_WAIT_S = 30.0
-"""Longest wait for the writer to hand a slot back (it reads a batch in about a millisecond)."""
-
-
-class ArenaError(RuntimeError):
-    """The writer kept a slot past `BUSY_WAIT_S`."""
-
-
 @dataclass(frozen=True)
 class SlotRef:
     """Where a batch is: the slot's offset and shape, and the samples it holds."""
@@ -78,19 +68,10 @@ class PoseSlot:
         self._busy[0] = 1
         return SlotRef(self.offset, self.capacity, self.bodies, rows)
 
-    def wait_free(self, alive: Callable[[], bool] = lambda: True,
-                  timeout: float = BUSY_WAIT_S) -> None:
-        """Return once the writer has read the slot's last batch (raises ArenaError if it
-        takes longer than `timeout` or `alive()` says the writer is gone)."""
-        if not self._busy[0]:
-            return
-        deadline = time.monotonic() + timeout
-        while self._busy[0]:
-            if not alive():
-                raise ArenaError("the writer exited before it read a pose batch")
-            if time.monotonic() > deadline:
-                raise ArenaError(f"the writer kept a pose slot for over {timeout:g} s")
-            time.sleep(50e-6)
+    @property
+    def busy(self) -> bool:
+        """Whether the writer may still read the slot's last batch."""
+        return bool(self._busy[0])
 
 
 class Arena:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.pose_arena import ArenaError
+from scenarios.pose_arena import PoseSlot
 from scenarios.recording_scene import (
     BELIEF,
     CAMERA,
@@ -80,16 +80,16 @@ class Recorder:
         self._true_goal = true_goal
         self._flush_every = flush_every
         self._writer = writer()
-        # float32, as the file stores them; in memory the writer reads, where it shares some
+        # Samples go into memory the writer reads, where it shares some (two slots; the
+        # writer reads one batch while we fill the next), else into our own buffers, whose
+        # batches go down the pipe. float32, as the file stores them.
+        self._own = (np.empty(flush_every, dtype=np.float64),
+                     np.empty((flush_every, model.nbody, 3), dtype=np.float32),
+                     np.empty((flush_every, model.nbody, 4), dtype=np.float32))
         self._slots = self._writer.pose_slots(flush_every, model.nbody)
-        self._slot = 0
-        if self._slots is not None:
-            first = self._slots[0]
-            self._times, self._pos, self._quat = first.times, first.pos, first.quat
-        else:
-            self._times = np.empty(flush_every, dtype=np.float64)
-            self._pos = np.empty((flush_every, model.nbody, 3), dtype=np.float32)
-            self._quat = np.empty((flush_every, model.nbody, 4), dtype=np.float32)
+        self._filling: PoseSlot | None = None  # the slot the samples go to (None: our own)
+        self._times, self._pos, self._quat = self._own
+        self._fill_next()
         self._data: Any = None  # the MjData last sampled, and views of its poses
         self._xpos = self._xquat = np.empty(0)
         self._buffered = 0
@@ -141,20 +141,23 @@ class Recorder:
             return
         self._buffered = 0
         self._sent += rows
-        if self._slots is not None:  # the writer reads the slot; we fill the other one
-            self._send(("poses", self._sid, self._slots[self._slot].send(rows)))
-            self._slot ^= 1
-            slot = self._slots[self._slot]
-            try:
-                slot.wait_free(lambda: self._writer.alive)
-            except ArenaError as exc:
-                raise RuntimeError(f"the recording of {self.path} failed: {exc}") from exc
-            self._times, self._pos, self._quat = slot.times, slot.pos, slot.quat
-            return
-        # every body: contiguous slices go to the writer straight from these buffers (a
-        # gather of the moving bodies was a copy more, ~50 us a batch); the writer picks them
-        self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
-                    self._times[:rows]))
+        if self._filling is not None:  # the writer reads the slot where it lies
+            self._send(("poses", self._sid, self._filling.send(rows)))
+        else:
+            # every body: contiguous slices go to the writer straight from these buffers (a
+            # gather of the moving bodies was a copy more, ~50 us a batch); it picks them
+            self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
+                        self._times[:rows]))
+        self._fill_next()
+
+    def _fill_next(self) -> None:
+        """Sample into a slot the writer is done with, else into our own buffers (never
+        wait for the writer: the first batches of a run come while it still starts)."""
+        free = [s for s in self._slots or () if not s.busy and s is not self._filling]
+        self._filling = free[0] if free else None
+        target = self._filling
+        self._times, self._pos, self._quat = (
+            (target.times, target.pos, target.quat) if target is not None else self._own)
 
     def checkpoint(self, wait: bool = True) -> None:
         """Have everything so far written to the file. With `wait`, return once it is there

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from scenarios import pose_arena, recording, recording_writer
-from scenarios.pose_arena import Arena, ArenaError, read_slot, release_slot
+from scenarios.pose_arena import Arena, read_slot, release_slot
 
 needs_memfd = pytest.mark.skipif(not hasattr(os, "memfd_create"), reason="Linux memfds")
 
@@ -42,15 +42,12 @@ def test_a_slot_is_the_writers_until_it_is_read() -> None:
     slot.pos[:2] = np.arange(18, dtype=np.float32).reshape(2, 3, 3)
     slot.times[:2] = [0.0, 0.5]
     ref = slot.send(2)
+    assert slot.busy and not slots[1].busy
     pos, _, times = read_slot(arena.buffer, ref)
     np.testing.assert_array_equal(pos, slot.pos[:2])
     np.testing.assert_array_equal(times, [0.0, 0.5])
-    with pytest.raises(ArenaError, match="exited"):
-        slot.wait_free(alive=lambda: False)
-    with pytest.raises(ArenaError, match="kept a pose slot"):
-        slot.wait_free(timeout=0.01)
     release_slot(arena.buffer, ref)
-    slot.wait_free(alive=lambda: False)  # free: returns at once
+    assert not slot.busy
 
 
 @needs_memfd
@@ -67,8 +64,7 @@ def test_reused_memory_starts_free() -> None:
     arena.give(big)
     small = arena.take(8, 2)
     assert small is not None
-    for slot in small:
-        slot.wait_free(alive=lambda: False)
+    assert not any(slot.busy for slot in small)
 
 
 TINY = """
@@ -107,3 +103,35 @@ def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
             written += [row[0][2] for row in batch.column("Transform3D:translation").to_pylist()]
     assert len(written) == 30  # falling: every sample moved
     np.testing.assert_allclose(written, heights, rtol=1e-6)
+
+
+@needs_memfd
+def test_a_recorder_never_waits_for_a_busy_slot(tmp_path: Path) -> None:
+    """While the writer still holds both slots (it may still be starting), batches go down
+    the pipe from the recorder's own buffers, and the file has every sample."""
+    import rerun as rr
+
+    model = mujoco.MjModel.from_xml_string(TINY)
+    data = mujoco.MjData(model)
+    rec = recording.Recorder(tmp_path / "b.rrd", model, flush_every=4)
+    assert rec._slots is not None
+    sent = []
+    original = rec._send
+    rec._send = lambda message: (sent.append(message), original(message))[1]  # type: ignore[method-assign]
+    for slot in rec._slots:  # as if the writer had not read them yet
+        slot._busy[0] = 1
+    for _ in range(12):
+        mujoco.mj_step(model, data)
+        rec.record_pose(data)
+    for slot in rec._slots:
+        slot._busy[0] = 0
+    for _ in range(12):
+        mujoco.mj_step(model, data)
+        rec.record_pose(data)
+    rec.close()
+    kinds = [type(m[2]).__name__ for m in sent if m[0] == "poses"]
+    # the first batch was in a slot already; then our own buffers, until a slot is free
+    assert kinds[:3] == ["SlotRef", "ndarray", "ndarray"] and "SlotRef" in kinds[3:]
+    rows = sum(c.num_rows for c in rr.chunk.RrdReader(tmp_path / "b.rrd").stream()
+               if c.entity_path == "/world/bodies/box" and not c.is_static)
+    assert rows == 24
