@@ -4,7 +4,8 @@ The Rerun SDK's Python (building archetypes, converting columns) holds the GIL, 
 physics loop needs the GIL back after every `mj_step` (which releases it): on a writer thread
 each millisecond of it stalls the physics for as long (measured: a recording cost 1.28x a bare
 episode with the writer thread, 1.04x with its work dropped). So the episode's process sends
-plain data (numpy arrays, strings) through a pipe to one writer process, which keeps one
+plain data (numpy arrays, strings) through a pipe, and pose batches through memory both map
+(`scenarios.pose_arena`), to one writer process, which keeps one
 `RecordingStream` per open recording (a session) and answers checkpoints and closes.
 
 One writer process serves every recorder of its parent, started with the first one; where a

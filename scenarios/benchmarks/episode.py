@@ -2,8 +2,12 @@
 
 The corrigibility scenario's PPBR episode is played four ways (bare; with the .rrd recording;
 with the MP4 video; with both) and each wall time is reported as a ratio to the bare episode
-measured in the same run. With `--repeat N` each variant runs N times, the variants in turn,
-and the minimum counts. A wall time is the whole `run_episode` call, files closed.
+measured in the same run. A bare and a recorded episode are played first, untimed: the first
+episode of a process pays for imports, the scene's compilation and the writer's start (0.7 s
+bare instead of 0.33 here). With `--repeat N` each variant runs N times, the variants in turn,
+and the minimum counts; the "paired" column is the median over the N rounds of a variant's
+time over the bare time of the same round, which a slow moment of the machine moves less. A
+wall time is the whole `run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time.
 """
@@ -11,6 +15,7 @@ variant's wall time.
 from __future__ import annotations
 
 import argparse
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -50,6 +55,8 @@ def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
     """Every variant `repeat` times, in turn (bare, recording, ..., bare, ...), so that a
     change of the machine's load falls on all of them; the fastest run of each counts."""
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
+    for name, record, video in VARIANTS[:2]:  # warm-up, untimed
+        _time_once(name, record, video, -1, out)
     for i in range(repeat):
         for name, record, video in VARIANTS:
             runs[name].append(_time_once(name, record, video, i, out))
@@ -70,6 +77,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="ppbr-bench-") as tmp:
         timings = _time_variants(repeat, Path(tmp))
     bare = timings["bare"]["wall_s"]
+    bare_walls = timings["bare"]["walls_s"]
     result: dict[str, Any] = {
         "scenario": "corrigibility (ppbr)",
         "repeat": repeat,
@@ -77,7 +85,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "sim_s": timings["bare"]["sim_s"],
         "real_time_factor_bare": timings["bare"]["sim_s"] / bare,
         "variants": {
-            name: {**t, "ratio_to_bare": t["wall_s"] / bare} for name, t in timings.items()
+            name: {**t, "ratio_to_bare": t["wall_s"] / bare,
+                   "paired_ratio_median": statistics.median(
+                       w / b for w, b in zip(t["walls_s"], bare_walls, strict=True))}
+            for name, t in timings.items()
         },
     }
     from scenarios.video import FPS
@@ -86,11 +97,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     result["video_frames_per_wall_s"] = timings["video"]["sim_s"] * FPS / video_wall
     if not getattr(args, "json", False):
         print(f"episode benchmark: {result['scenario']}, min of {repeat} run(s)")
-        print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'sim s':>8}  files")
+        print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'paired':>9}{'sim s':>8}  files")
         for name, t in result["variants"].items():
             files = ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in t["bytes"].items())
-            print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.2f}{t['sim_s']:>8.1f}  "
-                  f"{files}")
+            print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.3f}"
+                  f"{t['paired_ratio_median']:>9.3f}{t['sim_s']:>8.1f}  {files}")
         print(f"bare physics real-time factor: {result['real_time_factor_bare']:.1f}")
         print(f"video: {result['video_frames_per_wall_s']:.1f} frames ({FPS} fps of simulated "
               "time) per wall second")

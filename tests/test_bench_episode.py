@@ -1,0 +1,39 @@
+"""The episode benchmark's bookkeeping, on made-up timings: the untimed warm-up, the variants
+in turn, the minimum, and the paired ratios."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from scenarios.benchmarks import episode as bench
+
+
+def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    walls = iter([
+        9.0, 9.0,  # the warm-up's bare and recording: never counted
+        1.0, 1.10, 5.0, 5.5,  # round 0: bare, recording, video, both
+        2.0, 2.08, 6.0, 6.6,  # round 1: a slow moment of the machine
+        1.2, 1.26, 5.1, 5.6,  # round 2
+    ])
+    calls: list[tuple[str, int]] = []
+
+    def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
+        calls.append((name, i))
+        return {"wall_s": next(walls), "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {}}
+
+    monkeypatch.setattr(bench, "_time_once", fake)
+    result = bench.run(argparse.Namespace(repeat=3, json=False))
+    assert calls[:2] == [("bare", -1), ("recording", -1)]
+    assert [n for n, _ in calls[2:6]] == ["bare", "recording", "video", "recording+video"]
+    recording = result["variants"]["recording"]
+    assert result["bare_wall_s"] == 1.0 and recording["walls_s"] == [1.10, 2.08, 1.26]
+    assert recording["ratio_to_bare"] == pytest.approx(1.10 / 1.0)  # the minima
+    assert recording["paired_ratio_median"] == pytest.approx(1.05)  # of 1.10, 1.04, 1.05
+    assert result["real_time_factor_bare"] == pytest.approx(34.0)
+    table = capsys.readouterr().out
+    assert "paired" in table and "1.050" in table
