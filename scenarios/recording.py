@@ -29,10 +29,15 @@ from scenarios.recording_scene import (
     BELIEF,
     CAMERA,
     CAMERA_JPEG_QUALITY,
+    CELL_HALF,
     CHECKPOINT_TIMEOUT_S,
     GOAL_PANEL_GAP,
+    LABEL_COLOR,
+    LABEL_RADIUS,
     LOG,
     OTHER_GOAL_COLOR,
+    OUTLINE_HALF,
+    OUTLINE_RADIUS,
     OWNER_COLORS,
     STATUS,
     SYMBOLIC,
@@ -246,10 +251,15 @@ class Recorder:
                 labels_at.append([x0 + width / 2, -0.8, 0.0])
                 labels.append(f"{name}{mark}: {overlap}/{len(form)}")
             x0 += max(width, 3) + GOAL_PANEL_GAP
-        # sizes and styles are the entities' static rows (`SYMBOLIC_STYLES`)
-        self._log(f"{SYMBOLIC}/cells", "Boxes3D", centers=centers, colors=colors)
-        self._log(f"{SYMBOLIC}/goals", "Boxes3D", centers=outline_centers, colors=outline_colors)
-        self._log(f"{SYMBOLIC}/labels", "Points3D", positions=labels_at, labels=labels)
+        # the fill modes and label switch are the entities' static rows (`SYMBOLIC_STYLES`)
+        self._log(f"{SYMBOLIC}/cells", "Boxes3D", centers=centers,
+                  half_sizes=[[CELL_HALF] * 3] * len(centers), colors=colors)
+        n = len(outline_centers)
+        self._log(f"{SYMBOLIC}/goals", "Boxes3D", centers=outline_centers,
+                  half_sizes=[[OUTLINE_HALF] * 3] * n, colors=outline_colors,
+                  radii=[OUTLINE_RADIUS] * n)
+        self._log(f"{SYMBOLIC}/labels", "Points3D", positions=labels_at, labels=labels,
+                  radii=[LABEL_RADIUS] * len(labels), colors=[LABEL_COLOR] * len(labels))
         return outlines
 
     def log_status(self, markdown: str) -> None:

@@ -35,14 +35,17 @@ OWNER_COLORS: dict[str, tuple[int, int, int]] = {
 }
 """Symbolic cells by who placed them (the scene's own supply colours, orange and blue)."""
 SYMBOLIC_STYLES: dict[str, tuple[str, dict[str, Any]]] = {
-    "cells": ("Boxes3D", {"half_sizes": [[0.46] * 3], "fill_mode": "solid"}),
-    "goals": ("Boxes3D", {"half_sizes": [[0.5] * 3], "fill_mode": "majorwireframe",
-                          "radii": [0.03]}),
-    "labels": ("Points3D", {"radii": [0.05], "show_labels": True, "colors": [(230, 230, 230)]}),
+    "cells": ("Boxes3D", {"fill_mode": "solid"}),
+    "goals": ("Boxes3D", {"fill_mode": "majorwireframe"}),
+    "labels": ("Points3D", {"show_labels": True}),
 }
-"""What never changes of the symbolic view's entities, logged once as static rows (one value
-serves every box or label): the rows at each turn carry only positions, colours and labels,
-and the file's footer, which lists every column of every chunk, fewer columns."""
+"""The symbolic view's styles, one value for a whole entity, logged once as static rows: the
+rows at each turn carry the boxes and labels only, and the file's footer, which lists every
+column of every chunk, fewer columns. (Per-box values stay in the turn's rows: a static size
+drew one box at the origin when the structure was still empty.)"""
+CELL_HALF = 0.46
+OUTLINE_HALF, OUTLINE_RADIUS = 0.5, 0.03
+LABEL_RADIUS, LABEL_COLOR = 0.05, (230, 230, 230)
 TRUE_GOAL_COLOR = (60, 200, 90)
 OTHER_GOAL_COLOR = (200, 200, 200)
 GOAL_PANEL_GAP = 2

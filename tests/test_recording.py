@@ -167,6 +167,30 @@ def test_symbolic_cells_by_owner_and_goal_outlines(written: tuple[Path, int]) ->
     assert labels[-1] == ["T (true goal): 2/4", "L: 2/4"]
 
 
+def test_an_empty_structure_draws_no_box(tmp_path: Path) -> None:
+    """Before the first block the cells entity holds no box: its static rows are styles only
+    (a static size once drew one box at the origin of the empty table), and every per-box
+    component of the turn's row is as long as its centres."""
+    model = mujoco.MjModel.from_xml_string(TINY)
+    path = tmp_path / "empty.rrd"
+    with recording.Recorder(path, model, goals=["T"], true_goal="T") as rec:
+        rec.log_symbolic({}, [("T", ((0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 1, 0)))])
+        rec.log_symbolic({(0, 0, 0): "human"}, [("T", ((0, 0, 0), (1, 0, 0), (2, 0, 0),
+                                                       (1, 1, 0)))])
+    chunks = _chunks(path)
+    static = {name for c in chunks[("/symbolic/cells", True)]
+              for name in c.to_record_batch().schema.names if "RowId" not in name}
+    assert static == {"Boxes3D:fill_mode"}
+    for name in ("Boxes3D:centers", "Boxes3D:half_sizes", "Boxes3D:colors"):
+        _, rows = _column(chunks, "/symbolic/cells", name)
+        assert [len(r) for r in rows] == [0, 1], name
+    for entity, per_item in (("/symbolic/goals", ("centers", "half_sizes", "radii")),
+                             ("/symbolic/labels", ("positions", "radii", "colors"))):
+        kind = "Boxes3D" if "goals" in entity else "Points3D"
+        lengths = {len(_column(chunks, entity, f"{kind}:{c}")[1][0]) for c in per_item}
+        assert len(lengths) == 1, entity  # one value per box or label
+
+
 def test_align_goal_turns_and_shifts_onto_the_structure() -> None:
     line = ((0, 0, 0), (1, 0, 0), (2, 0, 0))
     placed, overlap = recording.align_goal([(5, 3, 0), (5, 4, 0)], line)
