@@ -104,15 +104,20 @@ class Recorder:
         self._beliefs: dict[str, float] = {}
         self._closed = False
         self._checkpoints = 0  # sent so far; the writer answers each once it is on disk
+        self._pending: list[tuple[Any, ...]] = []  # logs not sent yet: (time, entity, kind, ..)
         self._sid = self._writer.session()
         self._send(("open", self._sid, str(self.path), SceneModel.of(model).fields(),
                     application_id, recording_id, self._goals, true_goal, scene_eye, camera))
 
     def _send(self, message: tuple[Any, ...]) -> None:
-        """Hand a message to the writer (raises WriterError, a RuntimeError, if it exited; its
-        failures come back at the next checkpoint or `close`: looking for them on every
-        message cost a syscall each)."""
-        self._writer.send(message)
+        """Hand a message to the writer, after the logs waiting for one, in one write (raises
+        WriterError, a RuntimeError, if it exited; its failures come back at the next
+        checkpoint or `close`: looking for them on every message cost a syscall each)."""
+        if self._pending:
+            logs, self._pending = self._pending, []
+            self._writer.send_all([("logs", self._sid, logs), message])
+        else:
+            self._writer.send(message)
 
     # -- sampled body poses ---------------------------------------------------------------
     @property
@@ -197,8 +202,10 @@ class Recorder:
 
     def _log(self, entity: str, kind: str, **payload: Any) -> None:
         """Log the archetype `kind` (a Rerun class name, or "image") built from `payload` on
-        `entity` at the current time; the writer builds it."""
-        self._send(("log", self._sid, self._time, entity, kind, payload))
+        `entity` at the current time; the writer builds it. The logs wait for the next pose
+        batch, checkpoint or close and go with it: each write to the writer cost the episode
+        more than its bytes (a write that wakes the writer's CPU, ~0.1 ms here)."""
+        self._pending.append((self._time, entity, kind, payload))
 
     def log_event(self, text: str, level: str = "INFO") -> None:
         """One line in the actions-and-events log, at the current time."""
@@ -270,6 +277,8 @@ class Recorder:
         """A camera image at the current time, JPEG-compressed (by the writer)."""
         pixels = np.ascontiguousarray(rgb, dtype=np.uint8)  # sent as bytes: no copy kept
         self._log(f"{CAMERA}/image", "image", pixels=pixels, quality=jpeg_quality)
+        logs, self._pending = self._pending, []  # now: the frame's buffer is reused
+        self._writer.send(("logs", self._sid, logs))
 
     def close(self) -> None:
         """Flush and close the file, once the writer has it all (idempotent)."""
@@ -280,7 +289,7 @@ class Recorder:
             self.flush()
         finally:
             try:
-                self._writer.send(("close", self._sid))
+                self._send(("close", self._sid))
                 answer = self._writer.wait(self._sid, lambda a: a[0] == "closed",
                                            CLOSE_TIMEOUT_S)
             except WriterError as exc:

@@ -26,12 +26,14 @@ import multiprocessing.connection
 import os
 import queue
 import signal
+import struct
 import subprocess
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
 from functools import partial
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 import numpy as np
@@ -67,6 +69,8 @@ close. Each tick wakes the writer's CPU, which slows the physics on the other on
 that only woke every 5 ms slowed a bare episode by 1-4 %), and Rerun keeps a finished stream's
 batcher thread alive, ticking, for as long as the writer runs: after 3 recordings the idle
 writer woke 15 times a second, with this tick not at all."""
+IOV_MAX = 1024
+"""Buffers one `writev` takes (Linux's limit)."""
 STATIC_SCENES_KEPT = 8
 """Scenes whose static chunks a writer keeps (a sweep draws one or two: a gripper each)."""
 CLOSE_TIMEOUT_S = 120.0
@@ -323,6 +327,11 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
             _run(sessions, failed, sid, reply, partial(_call, "poses", tuple(args)))
         elif op == "log":
             _run(sessions, failed, sid, reply, partial(_call, "log", tuple(args)))
+        elif op == "logs":  # ("logs", session, [(at, entity, kind, payload), ...])
+            for entry in args[0]:
+                if sid in failed:
+                    break
+                _run(sessions, failed, sid, reply, partial(_call, "log", tuple(entry)))
     for session in sessions.values():
         with contextlib.suppress(Exception):
             session.close()
@@ -362,6 +371,8 @@ def _without_arrays(message: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[np.
             return _Frame(value.shape, value.dtype.str)
         if isinstance(value, dict):
             return {key: frame(item) for key, item in value.items()}
+        if type(value) in (list, tuple):  # a batch's logs
+            return type(value)(frame(item) for item in value)
         return value
 
     return tuple(frame(value) for value in message), arrays
@@ -374,6 +385,8 @@ def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[A
             return np.frombuffer(read(), dtype=value.dtype).reshape(value.shape)
         if isinstance(value, dict):
             return {key: array(item) for key, item in value.items()}
+        if type(value) in (list, tuple):
+            return type(value)(array(item) for item in value)
         return value
 
     return tuple(array(value) for value in message)
@@ -462,10 +475,18 @@ class Writer:
         return len(self._answers)
 
     def send(self, message: tuple[Any, ...]) -> None:
+        self.send_all([message])
+
+    def send_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
+        """Send messages in order (in one write, where the writer is a process)."""
         try:
-            self._put(message)
+            self._put_all(messages)
         except OSError as exc:  # BrokenPipeError included
             raise WriterError(f"the recording writer exited: {exc}") from exc
+
+    def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
+        for message in messages:
+            self._put(message)
 
     def wait(self, sid: int, want: Callable[[tuple[Any, ...]], bool], timeout: float
              ) -> tuple[Any, ...]:
@@ -530,11 +551,26 @@ class ProcessWriter(Writer):
         self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
 
     def _put(self, message: tuple[Any, ...]) -> None:
-        head, arrays = _without_arrays(message)
+        self._put_all([message])
+
+    def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
+        """Every frame of every message in one `writev`, framed as `Connection.send_bytes`
+        frames them (the writer reads them with `recv` and `recv_bytes`)."""
+        parts: list[Any] = []
+        for message in messages:
+            head, arrays = _without_arrays(message)
+            for frame in (ForkingPickler.dumps(head),
+                          *(a.reshape(-1).view(np.uint8).data for a in arrays)):  # empty too
+                parts += [struct.pack("!i", len(frame)), frame]
+        views = [memoryview(p).cast("B") for p in parts]
+        fd = self._inbox.fileno()
         with self._sending:  # a message's frames go together
-            self._inbox.send(head)
-            for array in arrays:
-                self._inbox.send_bytes(array.reshape(-1).view(np.uint8).data)  # empty too
+            while views:
+                written = os.writev(fd, views[:IOV_MAX])
+                while views and written >= len(views[0]):
+                    written -= len(views.pop(0))
+                if written:
+                    views[0] = views[0][written:]
 
     def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
         return self._arena.take(capacity, bodies) if self._arena is not None else None
@@ -603,6 +639,8 @@ def _detached(message: tuple[Any, ...]) -> tuple[Any, ...]:
             return value.copy()
         if isinstance(value, dict):
             return {key: own(item) for key, item in value.items()}
+        if type(value) in (list, tuple):  # a batch's logs
+            return type(value)(own(item) for item in value)
         return value
 
     return tuple(own(value) for value in message)

@@ -5,12 +5,15 @@ file."""
 from __future__ import annotations
 
 import contextlib
+import multiprocessing.connection
 import os
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -232,9 +235,12 @@ def test_the_thread_writer_gets_copies_of_the_buffers() -> None:
     buffer, pixels = np.zeros((4, 3)), np.zeros((2, 2, 3), np.uint8)
     message = ("poses", 1, buffer[:2], {"pixels": pixels, "quality": 80}, "text")
     detached = recording_writer._detached(message)
+    logs = recording_writer._detached(("logs", 1, [(0.5, "camera/image", "image",
+                                                    {"pixels": pixels, "quality": 60})]))
     buffer[:], pixels[:] = 1, 7
     assert not detached[2].any() and not detached[3]["pixels"].any()
     assert detached[3]["quality"] == 80 and detached[4] == "text"
+    assert not logs[2][0][3]["pixels"].any()  # in a batch of logs too
 
 
 def test_arrays_travel_as_frames_of_their_own() -> None:
@@ -332,3 +338,76 @@ def test_an_idle_writer_stays_asleep(tmp_path: Path) -> None:
     before = _wakeups(pid)
     time.sleep(1.0)
     assert _wakeups(pid) - before <= 2
+
+
+class _Capture(recording_writer.Writer):
+    """A writer that keeps what it is handed, one list per `send_all`, and answers."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.writes: list[list[tuple]] = []
+        self._queue: list[tuple] = []
+
+    def _put_all(self, messages: Sequence[tuple]) -> None:
+        self.writes.append(list(messages))
+        for m in messages:
+            if m[0] == "flush":
+                self._queue.append(("flushed", m[1], m[2]))
+            if m[0] == "close":
+                self._queue.append(("closed", m[1], 0, None))
+
+    def _get(self, timeout: float) -> tuple | None:
+        return self._queue.pop(0) if self._queue else None
+
+    alive = True
+
+    def stop(self) -> None:
+        pass
+
+
+def test_logs_go_with_the_next_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Logs wait for the next pose batch, checkpoint or close and go in the same write; a
+    camera image goes at once (its buffer is the video's, reused for the next frame)."""
+    capture = _Capture()
+    monkeypatch.setattr(recording, "writer", lambda: capture)
+    model = mujoco.MjModel.from_xml_string(TINY)
+    data = mujoco.MjData(model)
+    rec = recording.Recorder(tmp_path / "c.rrd", model, goals=["T"], flush_every=4)
+    rec.log_event("one")
+    rec.log_beliefs({"T": 0.5}, {"T": 0.7})
+    assert len(capture.writes) == 1  # the open only
+    for _ in range(4):
+        mujoco.mj_step(model, data)
+        rec.record_pose(data)
+    logs, poses = capture.writes[-1]
+    assert logs[0] == "logs" and [e[1] for e in logs[2]] == ["log", "belief/r1/T", "belief/r3/T"]
+    assert poses[0] == "poses"
+    rec.log_image(np.zeros((4, 4, 3), np.uint8))
+    assert [m[0] for m in capture.writes[-1]] == ["logs"]
+    rec.log_event("last")
+    rec.close()
+    assert [m[0] for m in capture.writes[-1]] == ["logs", "close"]
+
+
+def test_messages_in_one_write_read_back_in_order() -> None:
+    """The process writer's single `writev` frames messages as the writer's `recv` and
+    `recv_bytes` read them: heads, then each array's frame, message after message."""
+    read_end, write_end = os.pipe()
+    writer = recording_writer.ProcessWriter.__new__(recording_writer.ProcessWriter)
+    writer._inbox = multiprocessing.connection.Connection(write_end, readable=False)
+    writer._sending = threading.Lock()
+    inbox = multiprocessing.connection.Connection(read_end, writable=False)
+    pose = np.arange(24, dtype=np.float32).reshape(2, 3, 4)
+    image = np.full((3, 2, 3), 9, np.uint8)
+    messages = [("logs", 4, [(0.1, "log", "TextLog", {"text": "a"}),
+                             (0.2, "camera/image", "image", {"pixels": image, "quality": 5})]),
+                ("poses", 4, pose, np.zeros((0, 3)), np.array([0.5, 1.0])),
+                ("close", 4)]
+    writer._put_all(messages)
+    got = [recording_writer._with_arrays(inbox.recv(), inbox.recv_bytes) for _ in messages]
+    assert got[0][2][0] == (0.1, "log", "TextLog", {"text": "a"})
+    np.testing.assert_array_equal(got[0][2][1][3]["pixels"], image)
+    np.testing.assert_array_equal(got[1][2], pose)
+    assert got[1][3].shape == (0, 3) and got[2] == ("close", 4)
+    writer._inbox.close()
+    inbox.close()
