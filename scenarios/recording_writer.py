@@ -278,7 +278,8 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
           waiting: Callable[[], bool] = lambda: False) -> None:
     """Run messages until the end of the input (`receive` raises EOFError or returns None).
 
-    Messages are tuples `(op, session, *args)`: "open", "poses", "log", "flush" (answered
+    Messages are tuples `(op, session, *args)`: "open", "poses", "log", "logs" (a list of a
+    log's arguments), "flush" (answered
     ("flushed", session, n)), "close" (answered ("closed", session, rows, error)). A session
     whose message failed answers ("failed", session, error) once and drops the rest; at the
     end of the input every open file is closed.
