@@ -326,10 +326,8 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
                 reply(("failed", sid, failed[sid]))
         elif op == "poses":
             _run(sessions, failed, sid, reply, partial(_call, "poses", tuple(args)))
-        elif op == "log":
-            _run(sessions, failed, sid, reply, partial(_call, "log", tuple(args)))
-        elif op == "logs":  # ("logs", session, [(at, entity, kind, payload), ...])
-            for entry in args[0]:
+        elif op in ("log", "logs"):  # "logs": [(at, entity, kind, payload), ...]
+            for entry in (args,) if op == "log" else args[0]:
                 if sid in failed:
                     break
                 _run(sessions, failed, sid, reply, partial(_call, "log", tuple(entry)))
@@ -362,21 +360,30 @@ class _Frame:
         self.shape, self.dtype = shape, dtype
 
 
+def _rebuild(value: Any, leaf: Callable[[Any], Any]) -> Any:
+    """`value` with `leaf` applied where a message may hold an array: its own items, a
+    list's or tuple's (a batch of logs), a dict's, nested dicts' (a payload, a scene's
+    arrays). A dict's lists and tuples are data (a box's centres) and stay as they are:
+    walking them cost the episode a call per number."""
+    if type(value) in (list, tuple):
+        return type(value)(_rebuild(item, leaf) for item in value)
+    if isinstance(value, dict):
+        return {key: _rebuild(item, leaf) if isinstance(item, dict) else leaf(item)
+                for key, item in value.items()}
+    return leaf(value)
+
+
 def _without_arrays(message: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[np.ndarray]]:
-    """The message with `_Frame`s for its arrays (and its dicts' arrays), and the arrays."""
+    """The message with `_Frame`s for its arrays, and the arrays."""
     arrays: list[np.ndarray] = []
 
     def frame(value: Any) -> Any:
         if isinstance(value, np.ndarray) and not value.dtype.hasobject:  # those pickle
             arrays.append(np.ascontiguousarray(value))
             return _Frame(value.shape, value.dtype.str)
-        if isinstance(value, dict):
-            return {key: frame(item) for key, item in value.items()}
-        if type(value) in (list, tuple):  # a batch's logs
-            return type(value)(frame(item) for item in value)
         return value
 
-    return tuple(frame(value) for value in message), arrays
+    return _rebuild(message, frame), arrays
 
 
 def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[Any, ...]:
@@ -384,13 +391,10 @@ def _with_arrays(message: tuple[Any, ...], read: Callable[[], bytes]) -> tuple[A
     def array(value: Any) -> Any:
         if isinstance(value, _Frame):
             return np.frombuffer(read(), dtype=value.dtype).reshape(value.shape)
-        if isinstance(value, dict):
-            return {key: array(item) for key, item in value.items()}
-        if type(value) in (list, tuple):
-            return type(value)(array(item) for item in value)
         return value
 
-    return tuple(array(value) for value in message)
+    result: tuple[Any, ...] = _rebuild(message, array)
+    return result
 
 
 def main(argv: Sequence[str]) -> None:
@@ -414,15 +418,17 @@ def main(argv: Sequence[str]) -> None:
 
     arena = mmap.mmap(int(argv[2]), int(argv[3])) if len(argv) > 3 else None
     shared = memoryview(arena) if arena is not None else None
-    read: list[SlotRef] = []  # the slot of the message served last: read once it returns
+    served: SlotRef | None = None  # the slot of the message served last: read once it returns
 
     def receive() -> tuple[Any, ...]:
-        if read and shared is not None:
-            release_slot(shared, read.pop())
+        nonlocal served
+        if served is not None and shared is not None:
+            release_slot(shared, served)
+            served = None
         message = _with_arrays(inbox.recv(), inbox.recv_bytes)
         if message[0] == "poses" and isinstance(message[2], SlotRef) and shared is not None:
-            read.append(message[2])
-            return (*message[:2], *read_slot(shared, message[2]))
+            served = message[2]
+            return (*message[:2], *read_slot(shared, served))
         return message
 
     serve(receive, reply, partial(inbox.poll, 0))
@@ -436,14 +442,15 @@ def main(argv: Sequence[str]) -> None:
 
 class Writer:
     """The parent's end: sends messages, sorts the answers by session. Subclasses carry the
-    messages (`_put`, `_get`) and own the writer (`alive`, `stop`)."""
+    messages (`_put_all`, `_get`) and own the writer (`alive`, `stop`)."""
 
     def __init__(self) -> None:
         self._ids = itertools.count(1)
         self._answers: dict[int, list[tuple[Any, ...]]] = {}
         self._lock = threading.Lock()
 
-    def _put(self, message: tuple[Any, ...]) -> None:
+    def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
+        """Carry messages to the writer, in order."""
         raise NotImplementedError
 
     def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
@@ -484,10 +491,6 @@ class Writer:
             self._put_all(messages)
         except OSError as exc:  # BrokenPipeError included
             raise WriterError(f"the recording writer exited: {exc}") from exc
-
-    def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
-        for message in messages:
-            self._put(message)
 
     def wait(self, sid: int, want: Callable[[tuple[Any, ...]], bool], timeout: float
              ) -> tuple[Any, ...]:
@@ -550,9 +553,6 @@ class ProcessWriter(Writer):
         self._inbox = multiprocessing.connection.Connection(inbox_w, readable=False)
         self._sending = threading.Lock()
         self._outbox = multiprocessing.connection.Connection(outbox_r, writable=False)
-
-    def _put(self, message: tuple[Any, ...]) -> None:
-        self._put_all([message])
 
     def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
         """Every frame of every message in one `writev`, framed as `Connection.send_bytes`
@@ -635,16 +635,9 @@ def _writer_start(cpu: int | None) -> None:
 def _detached(message: tuple[Any, ...]) -> tuple[Any, ...]:
     """The message with copies of its arrays (and its payload's): a recorder reuses its
     buffers once a message is sent, as a pipe's pickle allows."""
-    def own(value: Any) -> Any:
-        if isinstance(value, np.ndarray):
-            return value.copy()
-        if isinstance(value, dict):
-            return {key: own(item) for key, item in value.items()}
-        if type(value) in (list, tuple):  # a batch's logs
-            return type(value)(own(item) for item in value)
-        return value
-
-    return tuple(own(value) for value in message)
+    result: tuple[Any, ...] = _rebuild(
+        message, lambda value: value.copy() if isinstance(value, np.ndarray) else value)
+    return result
 
 
 class ThreadWriter(Writer):
@@ -659,8 +652,9 @@ class ThreadWriter(Writer):
                                         name="rrd-writer", daemon=True)
         self._thread.start()
 
-    def _put(self, message: tuple[Any, ...]) -> None:
-        self._inbox.put(_detached(message))
+    def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
+        for message in messages:
+            self._inbox.put(_detached(message))
 
     def _get(self, timeout: float) -> tuple[Any, ...] | None:
         try:
