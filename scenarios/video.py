@@ -7,6 +7,7 @@ frame carries a panel with the robot's belief over the goals and the last action
 
 from __future__ import annotations
 
+import math
 import os
 import queue
 import threading
@@ -212,9 +213,35 @@ def _drawn_panel(key: tuple[Any, ...], corner: str, size: tuple[int, int]
     return (x0c, y0c), rgba[..., :3] * alpha, alpha
 
 
-STILL_TOL = 1e-5
-"""Bodies that moved less than this (m, and per quaternion component) since the last render
-leave the picture unchanged to well under a pixel: the last render is reused."""
+STILL_TOL_M = 3e-4
+"""A body whose every point moved less than this since the last render leaves the picture
+unchanged: the last render is reused. The front camera sees the table at 3.0-3.4 mm a pixel
+(2.0-2.2 m away, 40 degree field of view over 480 rows), so this is a tenth of a pixel. The
+corrigibility PPBR episode renders 896 of its 1,253 frames with it, against 973 with a flat
+0.01 mm and 1e-5 a quaternion component."""
+
+
+def body_reach(model: Any) -> float:
+    """The farthest a geom of a body that can move reaches from its body's origin (m):
+    rotating such a body by a small angle a moves none of its points more than this times a.
+    (Bodies welded to the world never rotate; a mocap body is its own weld.)"""
+    moving = np.asarray(model.body_weldid)[np.asarray(model.geom_bodyid)] != 0
+    if not moving.any():
+        return 0.0
+    reach = np.linalg.norm(np.asarray(model.geom_pos), axis=1) + np.asarray(model.geom_rbound)
+    return float(reach[moving].max())
+
+
+def still_tolerances(model: Any, tol_m: float = STILL_TOL_M) -> tuple[float, float]:
+    """Per-component tolerances (p on body positions, c on unit quaternions) under which no
+    point of the model moves more than `tol_m`, each term taking half of it. A position
+    change of at most p a component moves a body by at most sqrt(3) p. Two unit quaternions
+    that differ by at most c a component are at most 2c apart, and that distance is
+    2 sin(a/4) for the rotation a between them, so a <= 4c (small angles); a point at
+    distance r from the origin then moves at most 4 r c."""
+    reach = body_reach(model)
+    return tol_m / (2.0 * math.sqrt(3.0)), tol_m / (8.0 * max(reach, tol_m))
+
 ENCODER_PRESET = "veryfast"
 """x264's speed preset: half the encoder CPU of the default ("medium") at the same quality
 setting, measured on 300 episode frames (2.4 against 4.6 ms a frame); ffmpeg shares the two
@@ -226,9 +253,9 @@ ENCODE_QUEUE = 32
 class VideoWriter:
     """Renders a frame whenever simulated time passes the next 1/fps tick; writes H.264.
 
-    A frame is rendered only if some body moved since the last render; otherwise the last
-    render is reused with the current overlay. Frames go to ffmpeg from a separate thread,
-    so rendering overlaps the pipe writes.
+    A frame is rendered only if some body moved more than `still_tolerances` allow since the
+    last render; otherwise the last render is reused with the current overlay. Frames go to
+    ffmpeg from a separate thread, so rendering overlaps the pipe writes.
     """
 
     def __init__(
@@ -272,6 +299,7 @@ class VideoWriter:
         self.overlay = Overlay()
         self._framed: tuple[np.ndarray, Overlay, str, bytes] | None = None
         self._poses: tuple[np.ndarray, np.ndarray] | None = None
+        self._still_tol = still_tolerances(model)
         self._closed = False
 
     def _encode(self) -> None:
@@ -288,8 +316,9 @@ class VideoWriter:
         if self._poses is None or self.last_frame is None:
             return False
         pos, quat = self._poses
-        return bool(np.abs(data.xpos - pos).max() <= STILL_TOL
-                    and np.abs(data.xquat - quat).max() <= STILL_TOL)
+        pos_tol, quat_tol = self._still_tol
+        return bool(np.abs(data.xpos - pos).max() <= pos_tol
+                    and np.abs(data.xquat - quat).max() <= quat_tol)
 
     def maybe_capture(self, data: Any) -> bool:
         """Write the frames due by simulated time (rendering only if something moved)."""

@@ -172,3 +172,52 @@ def test_a_still_scene_is_rendered_once_and_reused(tmp_path: Path) -> None:
         writer.maybe_capture(world.data)
     assert (writer.frames, writer.rendered) == (10, 2)
     assert sum(1 for _ in imageio.get_reader(tmp_path / "still.mp4")) == 10
+
+
+def test_the_still_tolerances_bound_every_point_s_motion() -> None:
+    """Poses within the tolerances of the last render move no point of a moving body more
+    than STILL_TOL_M: half of it from the position, half from the rotation."""
+    from sim.world import World
+
+    model = World.load().model
+    reach = video.body_reach(model)
+    assert 0.2 < reach < 0.6  # an arm link, not the table's legs (static) or the floor
+    pos_tol, quat_tol = video.still_tolerances(model)
+    assert np.sqrt(3.0) * pos_tol == pytest.approx(video.STILL_TOL_M / 2)
+    rng = np.random.default_rng(0)
+    point = np.array([reach, 0.0, 0.0])
+    checked = 0
+    for _ in range(2000):
+        q0 = rng.normal(size=4)
+        q0 /= np.linalg.norm(q0)
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = rng.uniform(0.0, 12.0 * quat_tol)
+        delta = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+        q1 = np.empty(4)
+        mujoco.mju_mulQuat(q1, q0, delta)
+        if np.abs(q1 - q0).max() > quat_tol:
+            continue  # outside the tolerance: rendered again
+        checked += 1
+        before, after = np.empty(3), np.empty(3)
+        mujoco.mju_rotVecQuat(before, point, q0)
+        mujoco.mju_rotVecQuat(after, point, q1)
+        assert np.linalg.norm(after - before) <= video.STILL_TOL_M / 2
+    assert checked > 100
+
+
+def test_a_sub_pixel_move_reuses_the_render_and_a_larger_one_does_not(tmp_path: Path) -> None:
+    from sim.world import World
+
+    world = World.load()
+    pos_tol, _ = video.still_tolerances(world.model)
+    link = world.model.body("link5").id
+    with video.VideoWriter(tmp_path / "tiny.mp4", world.model) as writer:
+        writer.maybe_capture(world.data)
+        world.data.time += 1.0 / video.FPS
+        world.data.xpos[link] += 0.9 * pos_tol  # a fraction of a pixel: reused
+        writer.maybe_capture(world.data)
+        world.data.time += 1.0 / video.FPS
+        world.data.xpos[link] += 0.2 * pos_tol  # beyond the tolerance since the render
+        writer.maybe_capture(world.data)
+    assert (writer.frames, writer.rendered) == (3, 2)
