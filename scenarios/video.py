@@ -217,8 +217,8 @@ STILL_TOL_M = 3e-4
 """A body whose every point moved less than this since the last render leaves the picture
 unchanged: the last render is reused. The front camera sees the table at 3.0-3.4 mm a pixel
 (2.0-2.2 m away, 40 degree field of view over 480 rows), so this is a tenth of a pixel. The
-corrigibility PPBR episode renders 896 of its 1,253 frames with it, against 973 with a flat
-0.01 mm and 1e-5 a quaternion component."""
+corrigibility PPBR episode renders 896 of its 1,253 frames with it, against 958 with the
+earlier flat 1e-5 (m, and a quaternion component), which bounded no point's motion."""
 
 
 def body_reach(model: Any) -> float:
