@@ -246,6 +246,12 @@ ENCODER_PRESET = "veryfast"
 """x264's speed preset: half the encoder CPU of the default ("medium") at the same quality
 setting, measured on 300 episode frames (2.4 against 4.6 ms a frame); ffmpeg shares the two
 cores with the renderer."""
+ENCODER_THREADS = 1
+"""x264's threads. One: the renderer already keeps both cores busy, and x264's own default
+(frame threads for 1.5x the cores) only added contention. In the corrigibility PPBR video,
+alternating runs in one sitting: ffmpeg's CPU 5.7 s -> 4.9-5.3 s, the episode's wall time
+16.8-17.4 s -> 14.6-15.8 s, the same 1.11 MB file; one thread encodes ~250 frames a second
+here, far above what the renderer makes."""
 ENCODE_QUEUE = 32
 """Frames waiting for the encoder thread before the renderer blocks."""
 
@@ -285,7 +291,7 @@ class VideoWriter:
         self._encoder = imageio_ffmpeg.write_frames(
             str(self.path), (width, height), fps=fps, codec="libx264", quality=7,
             pix_fmt_out="yuv420p", macro_block_size=16,
-            output_params=["-preset", ENCODER_PRESET])
+            output_params=["-preset", ENCODER_PRESET, "-threads", str(ENCODER_THREADS)])
         self._encoder.send(None)  # starts ffmpeg
         self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=ENCODE_QUEUE)
         self._encode_error: BaseException | None = None
