@@ -24,7 +24,9 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
 
     def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
         calls.append((name, i))
-        return {"wall_s": next(walls), "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {}}
+        wall = next(walls)
+        return {"wall_s": wall, "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {},
+                "mj_step_s": 0.25 * wall}
 
     monkeypatch.setattr(bench, "_time_once", fake)
     result = bench.run(argparse.Namespace(repeat=3, json=False))
@@ -35,5 +37,26 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert recording["ratio_to_bare"] == pytest.approx(1.10 / 1.0)  # the minima
     assert recording["paired_ratio_median"] == pytest.approx(1.05)  # of 1.10, 1.04, 1.05
     assert result["real_time_factor_bare"] == pytest.approx(34.0)
+    assert result["real_time_factor_mj_step"] == pytest.approx(136.0)  # the fastest bare's
     table = capsys.readouterr().out
     assert "paired" in table and "1.050" in table
+    assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
+
+
+def test_the_physics_clock_reads_the_episode_s_time_in_mj_step() -> None:
+    """From MuJoCo's own step timer: more than nothing, less than the whole episode, and the
+    episode plays as without the clock (it asks for no ticks)."""
+    from scenarios.episode import run_episode
+    from scenarios.scenario import load
+
+    scenario = load("corrigibility").with_overrides(robot="ppbr")
+    clock = bench.PhysicsClock()
+    timed = run_episode(scenario, extra_observers=[clock])
+    plain = run_episode(scenario)
+    assert clock.step_s is not None and 0.0 < clock.step_s < timed.wall_seconds
+    def played(steps: tuple[Any, ...]) -> list[tuple[Any, ...]]:  # all but the wall times
+        return [(r.actor, r.action, r.state_after, r.decision, r.block, r.cell,
+                 r.placement_error_mm, r.sim_time) for r in steps]
+
+    assert played(timed.steps) == played(plain.steps)
+    assert timed.sim_seconds == plain.sim_seconds

@@ -9,7 +9,9 @@ and the minimum counts; the "paired" column is the median over the N rounds of a
 time over the bare time of the same round, which a slow moment of the machine moves less. A
 wall time is the whole `run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
-variant's wall time.
+variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
+seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
+A loaded machine lowers both; the share between them says how much of the loop is physics.
 """
 
 from __future__ import annotations
@@ -33,6 +35,29 @@ class BenchmarkError(RuntimeError):
     """An episode of the benchmark did not complete, so its time means nothing."""
 
 
+class PhysicsClock:
+    """An observer that reads, once the episode is over, the wall time MuJoCo spent in
+    `mj_step` (its own step timer). It asks for no ticks, so the episode runs as it would
+    without it."""
+
+    def __init__(self) -> None:
+        self._data: Any = None
+        self.step_s: float | None = None
+
+    def notify(self, event: Any) -> None:
+        from scenarios.events import EpisodeEnded, EpisodeStarted
+
+        if isinstance(event, EpisodeStarted) and event.physics is not None:
+            self._data = event.physics.data
+        elif isinstance(event, EpisodeEnded) and self._data is not None:
+            import mujoco
+
+            self.step_s = float(self._data.timer[mujoco.mjtTimer.mjTIMER_STEP].duration)
+
+    def close(self) -> None:
+        self._data = None
+
+
 def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
     """One episode of a variant: the wall time of the whole call (the files are complete when
     it returns; the episode's own wall_seconds stops before the observers close them)."""
@@ -42,12 +67,14 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     scenario = load("corrigibility").with_overrides(robot="ppbr")
     rrd = out / f"{name}-{i}.rrd" if record else None
     mp4 = out / f"{name}-{i}.mp4" if video else None
+    clock = PhysicsClock()
     start = time.perf_counter()
-    result = run_episode(scenario, rrd_path=rrd, video_path=mp4)
+    result = run_episode(scenario, rrd_path=rrd, video_path=mp4, extra_observers=[clock])
     wall = time.perf_counter() - start
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "episode_loop_s": result.wall_seconds, "sim_s": result.sim_seconds,
+            "mj_step_s": clock.step_s,
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
@@ -67,6 +94,12 @@ def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
     return timings
 
 
+def _mj_step_factor(timing: dict[str, Any]) -> float | None:
+    """Simulated seconds over the seconds spent in mj_step (None without MuJoCo's timer)."""
+    step_s = timing.get("mj_step_s")
+    return timing["sim_s"] / step_s if step_s else None
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Time the four variants; print a table unless `args.json`."""
     repeat = getattr(args, "repeat", None) or 1
@@ -84,6 +117,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "bare_wall_s": bare,
         "sim_s": timings["bare"]["sim_s"],
         "real_time_factor_bare": timings["bare"]["sim_s"] / bare,
+        # The ceiling in the same run: the fastest bare run's time inside mj_step alone. The
+        # machine's load moves both; their ratio, the loop's share in physics, moves less.
+        "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
                    "paired_ratio_median": statistics.median(
@@ -102,7 +138,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             files = ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in t["bytes"].items())
             print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.3f}"
                   f"{t['paired_ratio_median']:>9.3f}{t['sim_s']:>8.1f}  {files}")
-        print(f"bare physics real-time factor: {result['real_time_factor_bare']:.1f}")
+        ceiling = result["real_time_factor_mj_step"]
+        share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
+                 f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
+                 if ceiling else "")
+        print(f"bare physics real-time factor: {result['real_time_factor_bare']:.1f}{share}")
         print(f"video: {result['video_frames_per_wall_s']:.1f} frames ({FPS} fps of simulated "
               "time) per wall second")
     return result
