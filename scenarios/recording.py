@@ -83,6 +83,10 @@ class Recorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.path, "wb"):  # a path that cannot be written fails here, not later
             pass
+        # ... and goes again, for the writer to create: ext4 starts writing back a file at
+        # its close when it was opened with O_TRUNC over an existing one, even an empty one
+        # (auto_da_alloc), and that close is the end of every recording
+        self.path.unlink()
         self._goals = tuple(goals)
         self._true_goal = true_goal
         self._flush_every = flush_every
