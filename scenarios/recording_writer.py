@@ -53,10 +53,10 @@ from scenarios.recording_scene import (
     WORLD,
     SceneModel,
     belief_color,
+    body_shapes,
     default_blueprint,
     moving_bodies,
     name_of,
-    scene_shapes,
     static_world_pose,
 )
 
@@ -168,17 +168,17 @@ class Session:
         styles."""
         rr, model = self.rr, self.model
         chunks = [_static_chunk(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP)]
-        for shape in scene_shapes(model):
-            chunks.append(_static_chunk(
-                shape.entity, rr.Transform3D(translation=shape.pos, quaternion=shape.quat_xyzw),
-                shape.archetype))
+        drawn = {shapes.body: shapes for shapes in body_shapes(model)}
         moving = set(self.bodies)
-        for body in range(1, model.nbody):
-            if body in moving:
-                continue
-            pos, quat = static_world_pose(model, body)  # model poses composed upwards
-            chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
-                                        rr.Transform3D(translation=pos, quaternion=quat)))
+        for body in range(model.nbody):
+            shapes = drawn.get(body)
+            archetypes = shapes.archetypes if shapes is not None else ()
+            if 0 < body and body not in moving:  # its pose: model poses composed upwards
+                pos, quat = static_world_pose(model, body)
+                archetypes = (rr.Transform3D(translation=pos, quaternion=quat), *archetypes)
+            if archetypes:
+                chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
+                                            *archetypes))
         for name, (kind, style) in SYMBOLIC_STYLES.items():
             chunks.append(_static_chunk(f"{SYMBOLIC}/{name}",
                                         getattr(rr, kind).from_fields(**style)))

@@ -104,20 +104,36 @@ def test_moving_bodies_are_free_mocap_and_below_mocap() -> None:
 def test_static_geometry_is_solid_and_placed_in_the_world(written: tuple[Path, int]) -> None:
     chunks = _chunks(written[0])
     static = {entity for entity, is_static in chunks if is_static}
-    for entity in ("box/box", "ball/ball", "ball/stick", "post/post", "post/tet",
-                   "world/floor", "hand/hand"):
-        assert f"/world/bodies/{entity}" in static
-    assert "/world/bodies/post/hidden" not in static
+    # every geom is drawn on its body's own entity: no entity per geom
+    for body in ("box", "ball", "post", "world", "hand", "finger"):
+        assert f"/world/bodies/{body}" in static
+    assert not [e for e in static if e.startswith("/world/bodies/") and e.count("/") > 3]
     # a welded body below another: its static transform is its world position
     _, translation = _column(chunks, "/world/bodies/post", "Transform3D:translation", True)
     assert translation[0][0] == pytest.approx([-0.2, 0.1, 0.05])
-    _, fill = _column(chunks, "/world/bodies/ball/stick", "Capsules3D:fill_mode", True)
+    # the post's cylinder and mesh are one mesh (24-sided cylinder: 50 vertices; the
+    # tetrahedron: 4); its hidden box (group 3) is not drawn
+    _, vertices = _column(chunks, "/world/bodies/post", "Mesh3D:vertex_positions", True)
+    assert len(vertices[0]) == 50 + 4
+    assert max(v[2] for v in vertices[0]) == pytest.approx(0.15)  # the tet's tip, 0.1 up
+    assert ("/world/bodies/post", "Boxes3D:half_sizes") not in _static_columns(chunks)
+    # the ball's sphere and stick: two archetypes on one entity, the capsule solid
+    _, fill = _column(chunks, "/world/bodies/ball", "Capsules3D:fill_mode", True)
     assert fill[0] == [rr.components.FillMode.Solid.value]
+    _, start = _column(chunks, "/world/bodies/ball", "Capsules3D:translations", True)
+    assert start[0][0] == pytest.approx([0.0, 0.0, 0.0])  # centred 5 cm up, 10 cm long
+    _, radius = _column(chunks, "/world/bodies/ball", "Ellipsoids3D:half_sizes", True)
+    assert radius[0][0] == pytest.approx([0.03] * 3)
     # the textured floor takes its texture's mean colour (a dark blue), not the white material
-    _, colors = _column(chunks, "/world/bodies/world/floor", "Boxes3D:colors", True)
+    _, colors = _column(chunks, "/world/bodies/world", "Boxes3D:colors", True)
     rgba = colors[0][0]
     red, green, blue = (rgba >> 24) & 255, (rgba >> 16) & 255, (rgba >> 8) & 255
     assert (red, green, blue) == pytest.approx((38, 64, 89), abs=2)
+
+
+def _static_columns(chunks: dict) -> set[tuple[str, str]]:
+    return {(entity, name) for (entity, is_static), found in chunks.items() if is_static
+            for chunk in found for name in chunk.to_record_batch().schema.names}
 
 
 def test_poses_only_when_a_body_moves_on_sim_time(written: tuple[Path, int]) -> None:

@@ -15,6 +15,7 @@ import time
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -261,16 +262,28 @@ def test_arrays_travel_as_frames_of_their_own() -> None:
 
 def test_a_scene_model_draws_as_its_model_does() -> None:
     """The writer draws a `SceneModel` (what recorders send) as it would the MuJoCo model."""
-    from scenarios.recording_scene import SceneModel, moving_bodies, name_of, scene_shapes
+    from scenarios.recording_scene import (
+        SceneModel,
+        body_shapes,
+        moving_bodies,
+        name_of,
+        scene_shapes,
+    )
 
     model = mujoco.MjModel.from_xml_path(str(ROOT / "assets" / "scene.xml"))
     scene = SceneModel(**SceneModel.of(model).fields())
     assert moving_bodies(scene) == moving_bodies(model)
     assert [name_of(scene, "body", b) for b in range(model.nbody)] == \
         [name_of(model, "body", b) for b in range(model.nbody)]
-    drawn = [(s.entity, s.body, s.pos, s.quat_xyzw) for s in scene_shapes(scene)]
-    assert drawn == [(s.entity, s.body, s.pos, s.quat_xyzw) for s in scene_shapes(model)]
+    def described(shapes: list) -> list[tuple]:
+        return [(s.geom, s.body, s.pos, s.quat_wxyz, s.kind, s.size, s.color, s.center,
+                 None if s.mesh is None else (s.mesh[0].tolist(), s.mesh[1].tolist()))
+                for s in shapes]
+
+    drawn = described(scene_shapes(scene))
+    assert drawn == described(scene_shapes(model))
     assert len(drawn) > 20
+    assert [b.entity for b in body_shapes(scene)] == [b.entity for b in body_shapes(model)]
     with pytest.raises(AttributeError, match="no 'jnt_range'"):
         _ = scene.jnt_range
 
@@ -303,7 +316,7 @@ def test_a_scene_drawn_before_is_sent_as_the_same_chunks(tmp_path: Path) -> None
     assert next(iter(recording_writer._STATIC_CHUNKS.values())) is cached
     first = _static_rows(tmp_path / "a.rrd")
     assert first == _static_rows(tmp_path / "b.rrd")
-    assert ("/world/bodies/box/box", "Boxes3D:half_sizes") in first
+    assert ("/world/bodies/box", "Boxes3D:half_sizes") in first
     assert ("/belief/r3/T", "SeriesLines:names") in first
     recording_writer.Session(str(tmp_path / "c.rrd"), model, "t", None, ("T",), "T", None,
                              False).close()
@@ -312,7 +325,7 @@ def test_a_scene_drawn_before_is_sent_as_the_same_chunks(tmp_path: Path) -> None
                              None, False).close()
     assert len(recording_writer._STATIC_CHUNKS) == 3
     assert ("/belief/r3/L", "SeriesLines:names") not in _static_rows(tmp_path / "c.rrd")
-    box = _static_rows(tmp_path / "d.rrd")[("/world/bodies/box/box", "Boxes3D:half_sizes")]
+    box = _static_rows(tmp_path / "d.rrd")[("/world/bodies/box", "Boxes3D:half_sizes")]
     assert np.allclose(box, [[[0.05, 0.05, 0.06]]])
 
 
@@ -411,3 +424,70 @@ def test_messages_in_one_write_read_back_in_order() -> None:
     assert got[1][3].shape == (0, 3) and got[2] == ("close", 4)
     writer._inbox.close()
     inbox.close()
+
+
+POSED = """
+<mujoco>
+  <worldbody>
+    <body name="b" pos="0.1 0.2 0.3" euler="0.3 0.2 0.1"><freejoint/>
+      <geom name="box" type="box" size="0.02 0.01 0.03" pos="0.05 0 0.02" euler="0.5 0 0"/>
+      <geom name="ball" type="ellipsoid" size="0.02 0.01 0.015" pos="0 -0.04 0"
+            euler="0 0 0.4" rgba="0.2 0.9 0.2 1"/>
+      <geom name="stick" type="capsule" size="0.01 0.04" pos="0 0.03 0" euler="0 0.7 0"/>
+      <geom name="can" type="cylinder" size="0.015 0.02" pos="0 0 -0.05" euler="0.2 0.3 0"/>
+      <geom name="cap" type="cylinder" size="0.01 0.01" pos="0.03 0 -0.05"
+            rgba="0.9 0.1 0.1 1"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _pylist(batch: Any) -> np.ndarray:
+    return np.asarray(batch.as_arrow_array().to_pylist(), dtype=float)
+
+
+def test_a_body_s_geoms_are_posed_in_its_frame_as_mujoco_places_them() -> None:
+    """Composed with the body's pose, each drawn instance lies where MuJoCo puts its geom: a
+    box's and an ellipsoid's centre and axes, a capsule's two ends, a cylinder's vertices."""
+    from scenarios.recording_scene import _rotation, body_shapes
+
+    model = mujoco.MjModel.from_xml_string(POSED)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    body = model.body("b").id
+    shapes = body_shapes(model)
+    assert [s.entity for s in shapes] == ["world/bodies/b"]
+    boxes, ellipsoids, capsules, mesh = shapes[0].archetypes
+    b_pos, b_rot = data.xpos[body], data.xmat[body].reshape(3, 3)
+
+    def world(points: np.ndarray) -> np.ndarray:
+        return np.asarray(points) @ b_rot.T + b_pos
+
+    def rotation(xyzw: np.ndarray) -> np.ndarray:
+        x, y, z, w = xyzw
+        return b_rot @ _rotation((w, x, y, z))
+
+    for archetype, geom, centers in ((boxes, "box", "centers"), (ellipsoids, "ball", "centers")):
+        g = model.geom(geom).id
+        np.testing.assert_allclose(world(_pylist(getattr(archetype, centers)))[0],
+                                   data.geom_xpos[g], atol=1e-9)
+        np.testing.assert_allclose(rotation(_pylist(archetype.quaternions)[0]),
+                                   data.geom_xmat[g].reshape(3, 3), atol=1e-9)
+    g = model.geom("stick").id
+    start = world(_pylist(capsules.translations))[0]
+    axis = rotation(_pylist(capsules.quaternions)[0])[:, 2]
+    end = start + axis * _pylist(capsules.lengths)[0]
+    half = model.geom_size[g][1] * data.geom_xmat[g].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(start, data.geom_xpos[g] - half, atol=1e-9)
+    np.testing.assert_allclose(end, data.geom_xpos[g] + half, atol=1e-9)
+    # two cylinders in one mesh: the first 50 vertices the can, the rest the cap, whose
+    # colours differ (so per vertex)
+    vertices = world(_pylist(mesh.vertex_positions))
+    for geom, part in (("can", vertices[:50]), ("cap", vertices[50:])):
+        g = model.geom(geom).id
+        local = (part - data.geom_xpos[g]) @ data.geom_xmat[g].reshape(3, 3)  # geom frame
+        size = model.geom_size[g]
+        assert np.hypot(local[:, 0], local[:, 1]).max() == pytest.approx(size[0], abs=1e-6)
+        np.testing.assert_allclose(np.abs(local[:, 2]).max(), size[1], atol=1e-6)  # float32
+    assert mesh.albedo_factor is None and len(_pylist(mesh.vertex_colors)) == 100
