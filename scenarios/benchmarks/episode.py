@@ -23,6 +23,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from scenarios.events import EpisodeEnded, EpisodeStarted
+
 VARIANTS: tuple[tuple[str, bool, bool], ...] = (
     ("bare", False, False),
     ("recording", True, False),
@@ -44,9 +46,7 @@ class PhysicsClock:
         self._data: Any = None
         self.step_s: float | None = None
 
-    def notify(self, event: Any) -> None:
-        from scenarios.events import EpisodeEnded, EpisodeStarted
-
+    def notify(self, event: Any) -> None:  # at every tick of a recorded or filmed episode
         if isinstance(event, EpisodeStarted) and event.physics is not None:
             self._data = event.physics.data
         elif isinstance(event, EpisodeEnded) and self._data is not None:
