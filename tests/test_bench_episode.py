@@ -14,24 +14,27 @@ from scenarios.benchmarks import episode as bench
 
 def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
                                          capsys: pytest.CaptureFixture[str]) -> None:
-    walls = iter([
-        9.0, 9.0,  # the warm-up's bare and recording: never counted
-        1.0, 1.10, 5.0, 5.5,  # round 0: bare, recording, video, both
-        2.0, 2.08, 6.0, 6.6,  # round 1: a slow moment of the machine
-        1.2, 1.26, 5.1, 5.6,  # round 2
-    ])
+    walls = {  # by round (-1: the warm-up's bare and recording, never counted)
+        -1: {"bare": 9.0, "recording": 9.0},
+        0: {"bare": 1.0, "recording": 1.10, "video": 5.0, "recording+video": 5.5},
+        1: {"bare": 2.0, "recording": 2.08, "video": 6.0, "recording+video": 6.6},  # slow
+        2: {"bare": 1.2, "recording": 1.26, "video": 5.1, "recording+video": 5.6},
+    }
     calls: list[tuple[str, int]] = []
 
     def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
         calls.append((name, i))
-        wall = next(walls)
+        wall = walls[i][name]
         return {"wall_s": wall, "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {},
                 "mj_step_s": 0.25 * wall}
 
     monkeypatch.setattr(bench, "_time_once", fake)
     result = bench.run(argparse.Namespace(repeat=3, json=False))
     assert calls[:2] == [("bare", -1), ("recording", -1)]
-    assert [n for n, _ in calls[2:6]] == ["bare", "recording", "video", "recording+video"]
+    in_turn = ["bare", "recording", "video", "recording+video"]
+    assert [n for n, _ in calls[2:6]] == in_turn
+    assert [n for n, _ in calls[6:10]] == in_turn[::-1]  # odd rounds: the other way round
+    assert [n for n, _ in calls[10:]] == in_turn
     recording = result["variants"]["recording"]
     assert result["bare_wall_s"] == 1.0 and recording["walls_s"] == [1.10, 2.08, 1.26]
     assert recording["ratio_to_bare"] == pytest.approx(1.10 / 1.0)  # the minima

@@ -4,10 +4,10 @@ The corrigibility scenario's PPBR episode is played four ways (bare; with the .r
 with the MP4 video; with both) and each wall time is reported as a ratio to the bare episode
 measured in the same run. A bare and a recorded episode are played first, untimed: the first
 episode of a process pays for imports, the scene's compilation and the writer's start (0.7 s
-bare instead of 0.33 here). With `--repeat N` each variant runs N times, the variants in turn,
-and the minimum counts; the "paired" column is the median over the N rounds of a variant's
-time over the bare time of the same round, which a slow moment of the machine moves less. A
-wall time is the whole `run_episode` call, files closed.
+bare instead of 0.33 here). With `--repeat N` each variant runs N times, the variants in turn
+(odd rounds in reverse order), and the minimum counts; the "paired" column is the median over
+the N rounds of a variant's time over the bare time of the same round, which a slow moment of
+the machine moves less. A wall time is the whole `run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -79,13 +79,16 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
 
 
 def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
-    """Every variant `repeat` times, in turn (bare, recording, ..., bare, ...), so that a
-    change of the machine's load falls on all of them; the fastest run of each counts."""
+    """Every variant `repeat` times, in turn, so that a change of the machine's load falls on
+    all of them; the fastest run of each counts. Odd rounds play the variants in reverse
+    order: an episode ran a few ms faster straight after another than first (recording minus
+    bare, 12 pairs each way in one sitting: 1.3 ms with bare first, 10.5 ms with recording
+    first), so a fixed order would credit one variant with the other's warm-up."""
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
     for name, record, video in VARIANTS[:2]:  # warm-up, untimed
         _time_once(name, record, video, -1, out)
     for i in range(repeat):
-        for name, record, video in VARIANTS:
+        for name, record, video in (VARIANTS if i % 2 == 0 else VARIANTS[::-1]):
             runs[name].append(_time_once(name, record, video, i, out))
     timings = {}
     for name, done in runs.items():
