@@ -14,35 +14,43 @@ from scenarios.benchmarks import episode as bench
 
 def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
                                          capsys: pytest.CaptureFixture[str]) -> None:
-    walls = {  # by round (-1: the warm-up's bare and recording, never counted)
-        -1: {"bare": 9.0, "recording": 9.0},
-        0: {"bare": 1.0, "recording": 1.10, "video": 5.0, "recording+video": 5.5},
-        1: {"bare": 2.0, "recording": 2.08, "video": 6.0, "recording+video": 6.6},  # slow
-        2: {"bare": 1.2, "recording": 1.26, "video": 5.1, "recording+video": 5.6},
+    walls = {  # each variant's runs in the order they are played (after the warm-up's)
+        "bare": [1.0, 1.2, 2.0, 2.4],  # round 1: a slow moment of the machine
+        "recording": [1.05, 1.32, 2.04, 2.4],  # over its pair's bare: 1.05, 1.10, 1.02, 1.0
+        "video": [5.5, 11.0],  # over its round's median bare (1.1, 2.2): 5.0 and 5.0
+        "recording+video": [6.6, 13.2],
     }
-    calls: list[tuple[str, int]] = []
+    played: dict[str, int] = {name: 0 for name in walls}
+    calls: list[str] = []
 
     def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
-        calls.append((name, i))
-        wall = walls[i][name]
+        calls.append(name)
+        if i < 0:
+            wall = 9.0  # the warm-up: never counted
+        else:
+            wall = walls[name][played[name]]
+            played[name] += 1
         return {"wall_s": wall, "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {},
                 "mj_step_s": 0.25 * wall}
 
     monkeypatch.setattr(bench, "_time_once", fake)
-    result = bench.run(argparse.Namespace(repeat=3, json=False))
-    assert calls[:2] == [("bare", -1), ("recording", -1)]
-    in_turn = ["bare", "recording", "video", "recording+video"]
-    assert [n for n, _ in calls[2:6]] == in_turn
-    assert [n for n, _ in calls[6:10]] == in_turn[::-1]  # odd rounds: the other way round
-    assert [n for n, _ in calls[10:]] == in_turn
+    monkeypatch.setattr(bench, "SHORT_PAIRS", 2)
+    result = bench.run(argparse.Namespace(repeat=2, json=False))
+    assert calls[:2] == ["bare", "recording"]
+    assert calls[2:8] == ["bare", "recording", "recording", "bare", "video", "recording+video"]
+    # odd rounds: the video variants first, the other way round; the pairs keep alternating
+    assert calls[8:] == ["recording+video", "video", "bare", "recording", "recording", "bare"]
     recording = result["variants"]["recording"]
-    assert result["bare_wall_s"] == 1.0 and recording["walls_s"] == [1.10, 2.08, 1.26]
-    assert recording["ratio_to_bare"] == pytest.approx(1.10 / 1.0)  # the minima
-    assert recording["paired_ratio_median"] == pytest.approx(1.05)  # of 1.10, 1.04, 1.05
+    assert result["bare_wall_s"] == 1.0 and recording["walls_s"] == walls["recording"]
+    assert recording["ratio_to_bare"] == pytest.approx(1.05)  # the minima
+    assert recording["paired_ratio_median"] == pytest.approx(1.035)  # of 1.05, 1.10, 1.02, 1
+    assert result["variants"]["video"]["paired_ratio_median"] == pytest.approx(5.0)
+    assert result["variants"]["recording+video"]["paired_ratio_median"] == pytest.approx(6.0)
     assert result["real_time_factor_bare"] == pytest.approx(34.0)
     assert result["real_time_factor_mj_step"] == pytest.approx(136.0)  # the fastest bare's
+    assert "_runs" not in recording
     table = capsys.readouterr().out
-    assert "paired" in table and "1.050" in table
+    assert "paired" in table and "1.035" in table
     assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
 
 

@@ -4,10 +4,13 @@ The corrigibility scenario's PPBR episode is played four ways (bare; with the .r
 with the MP4 video; with both) and each wall time is reported as a ratio to the bare episode
 measured in the same run. A bare and a recorded episode are played first, untimed: the first
 episode of a process pays for imports, the scene's compilation and the writer's start (0.7 s
-bare instead of 0.33 here). With `--repeat N` each variant runs N times, the variants in turn
-(odd rounds in reverse order), and the minimum counts; the "paired" column is the median over
-the N rounds of a variant's time over the bare time of the same round, which a slow moment of
-the machine moves less. A wall time is the whole `run_episode` call, files closed.
+bare instead of 0.33 here). With `--repeat N` the variants run in N rounds: each round plays
+`SHORT_PAIRS` bare-and-recording pairs and each video variant once, in an order that turns
+round from pair to pair and round to round (`_round_order`). The fastest run of a variant
+counts; the "paired" column is the median of a variant's time over bare's: the recording's
+over the bare run of its own pair, a video variant's over the median bare run of its round,
+which a slow moment of the machine moves less. A wall time is the whole `run_episode` call,
+files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -78,23 +81,65 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
+SHORT_PAIRS = 4
+"""Bare-and-recording pairs per round. They take under a second each, the video variants
+15 s: more pairs cost little and steady the recording's paired ratio, which the machine's
+moods (its bare episodes ranged 0.31-0.52 s in one sitting) move by more than the 5 % it
+is held to."""
+
+
+def _round_order(i: int) -> list[tuple[str, int]]:
+    """Round i's episodes as (variant, pair): the short pairs, each the other way round from
+    the last, then the video variants; odd rounds start with the video variants and play
+    them the other way round. An episode ran a few ms faster straight after another than
+    first (recording minus bare, 12 pairs each way in one sitting: 1.3 ms with bare first,
+    10.5 ms with recording first), so a fixed order would credit one variant with the other's
+    warm-up."""
+    short = []
+    for k in range(SHORT_PAIRS):
+        pair = ["bare", "recording"] if (i * SHORT_PAIRS + k) % 2 == 0 else ["recording", "bare"]
+        short += [(name, k) for name in pair]
+    long = [("video", -1), ("recording+video", -1)]
+    return short + long if i % 2 == 0 else long[::-1] + short
+
+
 def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
-    """Every variant `repeat` times, in turn, so that a change of the machine's load falls on
-    all of them; the fastest run of each counts. Odd rounds play the variants in reverse
-    order: an episode ran a few ms faster straight after another than first (recording minus
-    bare, 12 pairs each way in one sitting: 1.3 ms with bare first, 10.5 ms with recording
-    first), so a fixed order would credit one variant with the other's warm-up."""
+    """Every variant in each of `repeat` rounds (`_round_order`), so that a change of the
+    machine's load falls on all of them; the fastest run of each counts. Each run is kept
+    with its round and pair, for the paired ratios."""
+    flags = {name: (record, video) for name, record, video in VARIANTS}
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
     for name, record, video in VARIANTS[:2]:  # warm-up, untimed
         _time_once(name, record, video, -1, out)
+    count = 0
     for i in range(repeat):
-        for name, record, video in (VARIANTS if i % 2 == 0 else VARIANTS[::-1]):
-            runs[name].append(_time_once(name, record, video, i, out))
+        for name, pair in _round_order(i):
+            run = _time_once(name, *flags[name], count, out)
+            runs[name].append({**run, "round": i, "pair": pair})
+            count += 1
     timings = {}
     for name, done in runs.items():
         best = min(done, key=lambda r: r["wall_s"])
-        timings[name] = {**best, "walls_s": [r["wall_s"] for r in done]}
+        timings[name] = {**{k: v for k, v in best.items() if k not in ("round", "pair")},
+                         "walls_s": [r["wall_s"] for r in done], "_runs": done}
     return timings
+
+
+def _paired_ratio(name: str, timings: dict[str, dict[str, Any]]) -> float:
+    """The median over a variant's runs of its time over bare's: the recording against the
+    bare run of its pair, a video variant against the median bare run of its round."""
+    bare = timings["bare"]["_runs"]
+    ratios = []
+    for run in timings[name]["_runs"]:
+        if name == "bare":
+            ratios.append(1.0)
+        elif run["pair"] >= 0:
+            mate = next(b for b in bare if (b["round"], b["pair"]) == (run["round"], run["pair"]))
+            ratios.append(run["wall_s"] / mate["wall_s"])
+        else:
+            ratios.append(run["wall_s"] / statistics.median(
+                b["wall_s"] for b in bare if b["round"] == run["round"]))
+    return statistics.median(ratios)
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -113,7 +158,6 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="ppbr-bench-") as tmp:
         timings = _time_variants(repeat, Path(tmp))
     bare = timings["bare"]["wall_s"]
-    bare_walls = timings["bare"]["walls_s"]
     result: dict[str, Any] = {
         "scenario": "corrigibility (ppbr)",
         "repeat": repeat,
@@ -124,9 +168,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         # machine's load moves both; their ratio, the loop's share in physics, moves less.
         "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
         "variants": {
-            name: {**t, "ratio_to_bare": t["wall_s"] / bare,
-                   "paired_ratio_median": statistics.median(
-                       w / b for w, b in zip(t["walls_s"], bare_walls, strict=True))}
+            name: {**{k: v for k, v in t.items() if k != "_runs"},
+                   "ratio_to_bare": t["wall_s"] / bare,
+                   "paired_ratio_median": _paired_ratio(name, timings)}
             for name, t in timings.items()
         },
     }
@@ -135,7 +179,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     video_wall = timings["video"]["wall_s"]
     result["video_frames_per_wall_s"] = timings["video"]["sim_s"] * FPS / video_wall
     if not getattr(args, "json", False):
-        print(f"episode benchmark: {result['scenario']}, min of {repeat} run(s)")
+        print(f"episode benchmark: {result['scenario']}, {repeat} round(s) of "
+              f"{SHORT_PAIRS} bare-and-recording pairs and each video variant once; the "
+              "fastest run of each")
         print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'paired':>9}{'sim s':>8}  files")
         for name, t in result["variants"].items():
             files = ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in t["bytes"].items())
