@@ -298,9 +298,10 @@ def scene_shapes(model: Any, max_group: int = 2) -> list[GeomShape]:
 def body_shapes(model: Any, max_group: int = 2) -> list[BodyShapes]:
     """`scene_shapes` drawn on their bodies' entities, one archetype per kind and body.
 
-    A recording's file ends with an index that grows with its entities: a child entity per
-    geom (38 in the corrigibility scene) made closing the file ~2.5 ms slower and its index
-    ~170 KB larger than the same geoms drawn on the bodies' own entities (measured)."""
+    A recording's file ends with an index that closing the file builds, and it grows with the
+    entities: with a child entity per geom, the corrigibility episode's file had 72 entities
+    against 37 now, was 1.13 MB against 1.07, and Rerun took 6.5-7.2 ms to close it against
+    5.5-6.6 (medians of 15 replays of its messages, three sittings)."""
     by_body: dict[int, list[GeomShape]] = {}
     for shape in scene_shapes(model, max_group):
         by_body.setdefault(shape.body, []).append(shape)
