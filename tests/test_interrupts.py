@@ -58,16 +58,29 @@ def _start(out: Path, *extra: str, sigint_ignored: bool = False) -> subprocess.P
                             preexec_fn=_ignore_sigint if sigint_ignored else None)
 
 
+STEP_POLL_S = 0.005
+"""How often the journals are read while waiting for the first steps (a bare episode's first
+step lands ~0.05 s into an episode of 0.28-0.5 s)."""
+TWO_ROBOTS = ("--no-record", "--video")
+"""How the two-worker tests run: filmed, so that each episode lasts ~15 s. The two workers
+start up to 0.2 s apart, and a bare episode is over in 0.28 s: the first robot was at its
+third step, or finished, by the time the second took its first (one run in five)."""
+
+
 def _wait_for_steps(out: Path, robots: tuple[str, ...], process: subprocess.Popen[bytes]) -> None:
     """Until every robot's journal holds its first step (the episodes are under way)."""
     deadline = time.monotonic() + STARTED_TIMEOUT_S
+    journals = [out / f"{r}.steps.jsonl" for r in robots]
+    stepped: set[Path] = set()
     while time.monotonic() < deadline:
         assert process.poll() is None, process.communicate()
-        journals = [out / f"{r}.steps.jsonl" for r in robots]
-        if all(j.exists() and any(e["event"] == "step" for e in read_journal(j))
-               for j in journals):
+        for journal in journals:
+            if journal not in stepped and journal.exists() and any(
+                    e["event"] == "step" for e in read_journal(journal)):
+                stepped.add(journal)
+        if len(stepped) == len(journals):
             return
-        time.sleep(0.1)
+        time.sleep(STEP_POLL_S)
     raise AssertionError("the run did not start its episodes")
 
 
@@ -91,7 +104,7 @@ def _check_json(path: Path) -> dict | None:
 def test_sigint_stops_both_workers_and_records_interrupted(
     tmp_path: Path, sigint_ignored: bool
 ) -> None:
-    process = _start(tmp_path, "--no-record", sigint_ignored=sigint_ignored)
+    process = _start(tmp_path, *TWO_ROBOTS, sigint_ignored=sigint_ignored)
     _wait_for_steps(tmp_path, ("ioc", "ppbr"), process)
     sent = time.monotonic()
     process.send_signal(signal.SIGINT)
@@ -111,7 +124,8 @@ def test_sigint_stops_both_workers_and_records_interrupted(
         journal = read_journal(tmp_path / f"{robot}.steps.jsonl")
         assert journal[0]["event"] == "started" and journal[-1]["event"] == "ended"
         assert journal[-1]["status"] == record["status"]
-    # Interrupted a second or so into 4-block episodes that take several: neither may finish.
+    # Interrupted within a few ms of the later robot's first step, a few seconds into
+    # filmed episodes of ~15 s: neither may finish.
     assert set(statuses.values()) == {"interrupted"}, statuses
     assert "interrupted at step" in out.decode()  # the printed table says so
     assert "Traceback" not in err.decode()
@@ -120,7 +134,7 @@ def test_sigint_stops_both_workers_and_records_interrupted(
 
 @pytest.mark.slow
 def test_sigkill_of_the_main_process_leaves_no_worker(tmp_path: Path) -> None:
-    process = _start(tmp_path, "--no-record")
+    process = _start(tmp_path, *TWO_ROBOTS)
     _wait_for_steps(tmp_path, ("ioc", "ppbr"), process)
     process.kill()
     process.wait()
