@@ -310,6 +310,11 @@ def body_shapes(model: Any, max_group: int = 2) -> list[BodyShapes]:
             for body, shapes in by_body.items()]
 
 
+def _in_body(shape: GeomShape, points: Any) -> np.ndarray:
+    """Points (n, 3) of a geom's own frame in its body's frame."""
+    return np.asarray(points, dtype=float) @ _rotation(shape.quat_wxyz).T + np.asarray(shape.pos)
+
+
 def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
     """One Rerun archetype per kind of these geoms' primitives, in their body's frame."""
     import rerun as rr
@@ -317,7 +322,6 @@ def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
     out: list[Any] = []
     of = {kind: [s for s in shapes if s.kind == kind]
           for kind in ("box", "ellipsoid", "capsule", "mesh")}
-    rot = {id(s): _rotation(s.quat_wxyz) for s in shapes}
 
     def quats(group: list[GeomShape]) -> list[tuple[float, ...]]:
         return [xyzw(s.quat_wxyz) for s in group]
@@ -328,7 +332,7 @@ def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
     if of["box"]:
         out.append(rr.Boxes3D(
             half_sizes=[s.size for s in of["box"]],
-            centers=[np.add(s.pos, rot[id(s)] @ np.asarray(s.center)) for s in of["box"]],
+            centers=[_in_body(s, [s.center])[0] for s in of["box"]],
             quaternions=quats(of["box"]), colors=colors(of["box"]), fill_mode="solid"))
     if of["ellipsoid"]:
         out.append(rr.Ellipsoids3D(
@@ -341,16 +345,15 @@ def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
         out.append(rr.Capsules3D(
             lengths=[2 * s.size[1] for s in of["capsule"]],
             radii=[s.size[0] for s in of["capsule"]],
-            translations=[np.add(s.pos, rot[id(s)] @ np.array([0.0, 0.0, -s.size[1]]))
-                          for s in of["capsule"]],
+            translations=[_in_body(s, [[0.0, 0.0, -s.size[1]]])[0] for s in of["capsule"]],
             quaternions=quats(of["capsule"]), colors=colors(of["capsule"]),
             fill_mode="solid"))
     if of["mesh"]:
-        out.append(_merged_mesh(of["mesh"], rot))
+        out.append(_merged_mesh(of["mesh"]))
     return out
 
 
-def _merged_mesh(shapes: Sequence[GeomShape], rot: dict[int, np.ndarray]) -> Any:
+def _merged_mesh(shapes: Sequence[GeomShape]) -> Any:
     """The meshes of one body as one Mesh3D in its frame (per-vertex colours where the
     meshes differ in colour)."""
     import rerun as rr
@@ -362,9 +365,8 @@ def _merged_mesh(shapes: Sequence[GeomShape], rot: dict[int, np.ndarray]) -> Any
         assert s.mesh is not None
         vertices, triangles = s.mesh
         mesh = trimesh.Trimesh(vertices=vertices, faces=triangles, process=False)
-        r = rot[id(s)]
-        positions.append(np.asarray(mesh.vertices) @ r.T + np.asarray(s.pos))
-        normals.append(np.asarray(mesh.vertex_normals) @ r.T)
+        positions.append(_in_body(s, mesh.vertices))
+        normals.append(np.asarray(mesh.vertex_normals) @ _rotation(s.quat_wxyz).T)
         faces.append(np.asarray(mesh.faces) + offset)
         vertex_colors.append(np.tile(s.color, (len(mesh.vertices), 1)))
         offset += len(mesh.vertices)

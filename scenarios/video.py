@@ -222,10 +222,12 @@ earlier flat 1e-5 (m, and a quaternion component), which bounded no point's moti
 
 
 def body_reach(model: Any) -> float:
-    """The farthest a geom of a body that can move reaches from its body's origin (m):
-    rotating such a body by a small angle a moves none of its points more than this times a.
-    (Bodies welded to the world never rotate; a mocap body is its own weld.)"""
-    moving = np.asarray(model.body_weldid)[np.asarray(model.geom_bodyid)] != 0
+    """The farthest a geom of a body that can move (`moving_bodies`) reaches from its body's
+    origin (m): rotating such a body by a small angle a moves none of its points more than
+    this times a."""
+    from scenarios.recording_scene import moving_bodies
+
+    moving = np.isin(np.asarray(model.geom_bodyid), moving_bodies(model))
     if not moving.any():
         return 0.0
     reach = np.linalg.norm(np.asarray(model.geom_pos), axis=1) + np.asarray(model.geom_rbound)

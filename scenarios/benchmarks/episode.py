@@ -103,10 +103,9 @@ def _round_order(i: int) -> list[tuple[str, int]]:
     return short + long if i % 2 == 0 else long[::-1] + short
 
 
-def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
-    """Every variant in each of `repeat` rounds (`_round_order`), so that a change of the
-    machine's load falls on all of them; the fastest run of each counts. Each run is kept
-    with its round and pair, for the paired ratios."""
+def _time_variants(repeat: int, out: Path) -> dict[str, list[dict[str, Any]]]:
+    """Every variant's runs in each of `repeat` rounds (`_round_order`), so that a change of
+    the machine's load falls on all of them; each run is kept with its round and pair."""
     flags = {name: (record, video) for name, record, video in VARIANTS}
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
     for name, record, video in VARIANTS[:2]:  # warm-up, untimed
@@ -117,28 +116,24 @@ def _time_variants(repeat: int, out: Path) -> dict[str, dict[str, Any]]:
             run = _time_once(name, *flags[name], count, out)
             runs[name].append({**run, "round": i, "pair": pair})
             count += 1
-    timings = {}
-    for name, done in runs.items():
-        best = min(done, key=lambda r: r["wall_s"])
-        timings[name] = {**{k: v for k, v in best.items() if k not in ("round", "pair")},
-                         "walls_s": [r["wall_s"] for r in done], "_runs": done}
-    return timings
+    return runs
 
 
-def _paired_ratio(name: str, timings: dict[str, dict[str, Any]]) -> float:
-    """The median over a variant's runs of its time over bare's: the recording against the
-    bare run of its pair, a video variant against the median bare run of its round."""
-    bare = timings["bare"]["_runs"]
-    ratios = []
-    for run in timings[name]["_runs"]:
-        if name == "bare":
-            ratios.append(1.0)
-        elif run["pair"] >= 0:
-            mate = next(b for b in bare if (b["round"], b["pair"]) == (run["round"], run["pair"]))
-            ratios.append(run["wall_s"] / mate["wall_s"])
-        else:
-            ratios.append(run["wall_s"] / statistics.median(
-                b["wall_s"] for b in bare if b["round"] == run["round"]))
+def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """A variant's fastest run (without its place in the rounds), and every run's time."""
+    best = min(runs, key=lambda r: r["wall_s"])
+    return {**{k: v for k, v in best.items() if k not in ("round", "pair")},
+            "walls_s": [r["wall_s"] for r in runs]}
+
+
+def _paired_ratio(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
+    """The median over a variant's runs of its time over bare's: a run of a pair against the
+    bare run of that pair, a video variant's run against the median bare run of its round."""
+    of_pair = {(b["round"], b["pair"]): b["wall_s"] for b in bare}
+    ratios = [run["wall_s"] / (of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
+                               statistics.median(b["wall_s"] for b in bare
+                                                 if b["round"] == run["round"]))
+              for run in runs]
     return statistics.median(ratios)
 
 
@@ -156,7 +151,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     import trimesh  # noqa: F401
 
     with tempfile.TemporaryDirectory(prefix="ppbr-bench-") as tmp:
-        timings = _time_variants(repeat, Path(tmp))
+        runs = _time_variants(repeat, Path(tmp))
+    timings = {name: _fastest(done) for name, done in runs.items()}
     bare = timings["bare"]["wall_s"]
     result: dict[str, Any] = {
         "scenario": "corrigibility (ppbr)",
@@ -168,9 +164,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         # machine's load moves both; their ratio, the loop's share in physics, moves less.
         "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
         "variants": {
-            name: {**{k: v for k, v in t.items() if k != "_runs"},
-                   "ratio_to_bare": t["wall_s"] / bare,
-                   "paired_ratio_median": _paired_ratio(name, timings)}
+            name: {**t, "ratio_to_bare": t["wall_s"] / bare,
+                   "paired_ratio_median": _paired_ratio(runs[name], runs["bare"])}
             for name, t in timings.items()
         },
     }
