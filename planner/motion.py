@@ -92,9 +92,10 @@ class Mover:
     def jaws(self, target: float, duration: float) -> None:
         """Ramp the end effector's control (jaw travel, or suction 0..1) linearly to `target`
         over `duration` seconds."""
-        ctrl = self.world.data.ctrl
-        start = float(ctrl[self.index.gripper])
+        start = float(self.world.data.ctrl[self.index.gripper])
         steps = max(1, round(duration / (WAIT_STEPS * self.world.timestep)))
-        for k in range(1, steps + 1):
-            ctrl[self.index.gripper] = start + (target - start) * k / steps
-            self._step(WAIT_STEPS)
+        ramp = start + (target - start) * np.arange(1, steps + 1)[:, None] / steps
+        begin = time.perf_counter()
+        self.world.drive(np.array([self.index.gripper]), ramp, WAIT_STEPS)
+        self.physics_wall += time.perf_counter() - begin
+        self.physics_sim += steps * WAIT_STEPS * self._timestep

@@ -32,9 +32,15 @@ class EpisodeStarted:
 
 @dataclass(frozen=True)
 class PhysicsTick:
-    """The physics advanced; `physics` is the `sim.world.World` (read model, data, time)."""
+    """The physics advanced; `physics` is the `sim.world.World` (read model, data, time).
+
+    Where every observer that asks for ticks `takes_samples`, an open-loop run of the physics
+    (the arm along a path, the hand along a segment) ends in one tick whose `samples` hold
+    the states at its observers' steps inside it (`sim.world.Samples`); otherwise, and always
+    where `samples` is None, `physics.data` is the sample."""
 
     physics: Any
+    samples: Any = None
 
 
 @dataclass(frozen=True)

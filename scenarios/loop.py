@@ -100,7 +100,8 @@ def play(
     try:
         hz = _tick_hz(bus)
         on_tick = _ticker(bus) if hz else None
-        info = world.begin(run.state, on_tick, hz)
+        on_samples = _sampler(bus) if hz and _all_take_samples(bus) else None
+        info = world.begin(run.state, on_tick, hz, on_samples)
         bus.emit(EpisodeStarted(setup, world.kind, size, info.physics, info.seed, info.anchor))
         _turns(run, setup, world, bus, human, robot, rng, size)
     except FAULTS as exc:
@@ -165,6 +166,21 @@ def _ticker(bus: Bus) -> Callable[[Any], None]:
         bus.emit(made[0])
 
     return on_tick
+
+
+def _sampler(bus: Bus) -> Callable[[Any, Any], None]:
+    """The listener of open-loop runs: one PhysicsTick with their samples."""
+
+    def on_samples(physics: Any, samples: Any) -> None:
+        bus.emit(PhysicsTick(physics, samples))
+
+    return on_samples
+
+
+def _all_take_samples(bus: Bus) -> bool:
+    """Whether every observer that asks for ticks takes them as `samples` too."""
+    return all(getattr(o, "takes_samples", False) for o in bus.observers
+               if getattr(o, "tick_hz", None))
 
 
 def _tick_hz(bus: Bus) -> float | None:

@@ -102,10 +102,19 @@ class RecordingObserver:
         self._decision = "none yet"
         self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
+    @property
+    def takes_samples(self) -> bool:
+        """Whether the physics may hand over its samples in batches (`PhysicsTick.samples`):
+        not while camera images are taken from the video's frames, which come one a tick."""
+        return self._frames is None
+
     def notify(self, event: Event) -> None:
         rec = self._recorder
         if isinstance(event, PhysicsTick):  # first: the event of every sample
             if rec is None:
+                return
+            if event.samples is not None:
+                rec.record_samples(event.samples)
                 return
             rec.record_pose(event.physics.data)
             if self._frames is not None and rec.sample_count % self._image_every == 0:

@@ -1,14 +1,14 @@
 """Pose buffers shared by the recorders and their writer process (Linux: a memfd).
 
-A recorder samples body poses straight into a slot of the arena and sends the writer only
+A recorder samples the physics' state (`qpos` and the mocap poses, see
+`scenarios.recording.Recorder`) straight into a slot of the arena and sends the writer only
 the slot's place: a pose batch (240 samples of 26 bodies, 177 KB) cost the episode 170-280 us
 through the pipe, a copy into the kernel and one out of it. Each recorder takes two slots and
 fills one while the writer reads the other.
 
 A slot is a 64-byte header, whose first word is 1 while the writer may still read the slot
 (the recorder sets it before it sends the slot, the writer clears it once the batch is
-read), then the sample times (float64), positions (float32, samples x bodies x 3) and
-quaternions (float32, samples x bodies x 4).
+read), then the sample times (float64) and the samples' rows (float64, samples x width).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 ARENA_BYTES = 8 << 20
-"""The arena's size: 22 recorders of the corrigibility scene at once (two 177 KB slots each);
+"""The arena's size: 21 recorders of the corrigibility scene at once (two 194 KB slots each);
 a recorder that finds no room, or both its slots still being read, sends through the pipe."""
 HEADER_BYTES = 64
 ALIGN = 64
@@ -31,42 +31,40 @@ class SlotRef:
 
     offset: int
     capacity: int
-    bodies: int
+    width: int
     rows: int
 
 
-def slot_bytes(capacity: int, bodies: int) -> int:
-    """The bytes of a slot of `capacity` samples of `bodies` bodies, aligned."""
-    size = HEADER_BYTES + capacity * 8 + capacity * bodies * 7 * 4
+def slot_bytes(capacity: int, width: int) -> int:
+    """The bytes of a slot of `capacity` samples of `width` numbers each, aligned."""
+    size = HEADER_BYTES + capacity * 8 + capacity * width * 8
     return -(-size // ALIGN) * ALIGN
 
 
-def _views(buffer: memoryview, offset: int, capacity: int, bodies: int
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The slot's busy word, times, positions and quaternions, as arrays over `buffer`."""
+def _views(buffer: memoryview, offset: int, capacity: int, width: int
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The slot's busy word, times and rows, as arrays over `buffer`."""
     busy = np.frombuffer(buffer, np.uint64, 1, offset)
     at = offset + HEADER_BYTES
     times = np.frombuffer(buffer, np.float64, capacity, at)
     at += capacity * 8
-    pos = np.frombuffer(buffer, np.float32, capacity * bodies * 3, at).reshape(capacity, bodies, 3)
-    at += capacity * bodies * 3 * 4
-    quat = np.frombuffer(buffer, np.float32, capacity * bodies * 4, at).reshape(capacity, bodies, 4)
-    return busy, times, pos, quat
+    rows = np.frombuffer(buffer, np.float64, capacity * width, at).reshape(capacity, width)
+    return busy, times, rows
 
 
 class PoseSlot:
     """One slot, on the recorder's side: arrays to sample into, and its hand-over."""
 
-    def __init__(self, buffer: memoryview, offset: int, capacity: int, bodies: int) -> None:
-        self.offset, self.capacity, self.bodies = offset, capacity, bodies
-        self._busy, self.times, self.pos, self.quat = _views(buffer, offset, capacity, bodies)
+    def __init__(self, buffer: memoryview, offset: int, capacity: int, width: int) -> None:
+        self.offset, self.capacity, self.width = offset, capacity, width
+        self._busy, self.times, self.rows = _views(buffer, offset, capacity, width)
         self._busy[0] = 0  # the memory was free: whatever lies there is an old slot's data
 
     def send(self, rows: int) -> SlotRef:
         """Mark the slot as the writer's until it has read `rows` samples (call, then send
         the returned reference)."""
         self._busy[0] = 1
-        return SlotRef(self.offset, self.capacity, self.bodies, rows)
+        return SlotRef(self.offset, self.capacity, self.width, rows)
 
     @property
     def busy(self) -> bool:
@@ -96,9 +94,9 @@ class Arena:
             return None
         return cls(fd, size)
 
-    def take(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
+    def take(self, capacity: int, width: int) -> tuple[PoseSlot, PoseSlot] | None:
         """Two slots for a recorder, or None if the arena has no room for them."""
-        need = slot_bytes(capacity, bodies)
+        need = slot_bytes(capacity, width)
         with self._lock:
             for i, (offset, length) in enumerate(self._free):
                 if length >= 2 * need:
@@ -106,13 +104,13 @@ class Arena:
                     break
             else:
                 return None
-        return (PoseSlot(self.buffer, offset, capacity, bodies),
-                PoseSlot(self.buffer, offset + need, capacity, bodies))
+        return (PoseSlot(self.buffer, offset, capacity, width),
+                PoseSlot(self.buffer, offset + need, capacity, width))
 
     def give(self, slots: tuple[PoseSlot, PoseSlot]) -> None:
         """Return a recorder's two slots (once the writer has read them)."""
         offset = slots[0].offset
-        length = 2 * slot_bytes(slots[0].capacity, slots[0].bodies)
+        length = 2 * slot_bytes(slots[0].capacity, slots[0].width)
         with self._lock:
             self._free.append((offset, length))
             self._free.sort()
@@ -125,10 +123,10 @@ class Arena:
             self._free = merged
 
 
-def read_slot(buffer: memoryview, ref: SlotRef) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """On the writer's side: the batch's positions, quaternions and times (views)."""
-    _, times, pos, quat = _views(buffer, ref.offset, ref.capacity, ref.bodies)
-    return pos[:ref.rows], quat[:ref.rows], times[:ref.rows]
+def read_slot(buffer: memoryview, ref: SlotRef) -> tuple[np.ndarray, np.ndarray]:
+    """On the writer's side: the batch's rows and times (views)."""
+    _, times, rows = _views(buffer, ref.offset, ref.capacity, ref.width)
+    return rows[:ref.rows], times[:ref.rows]
 
 
 def release_slot(buffer: memoryview, ref: SlotRef) -> None:

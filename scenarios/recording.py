@@ -24,6 +24,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from scenarios.pose_arena import PoseSlot
@@ -53,6 +54,10 @@ from scenarios.recording_scene import (
 from scenarios.recording_writer import CLOSE_TIMEOUT_S, WriterError, writer
 
 __all__ = ["TIMELINE", "GoalOutline", "Recorder", "align_goal", "moving_bodies"]
+
+SAMPLED_STATE = int(mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_MOCAP_POS
+                    | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+"""What a pose sample holds (`mj_getState`'s layout): every body's pose follows from it."""
 
 
 class Recorder:
@@ -91,18 +96,19 @@ class Recorder:
         self._true_goal = true_goal
         self._flush_every = flush_every
         self._writer = writer()
+        # A sample is the state the bodies' poses follow from: qpos, then the mocap bodies'
+        # positions and quaternions (mjtState's order); the writer works the poses out.
         # Samples go into memory the writer reads, where it shares some (two slots; the
         # writer reads one batch while we fill the next), else into our own buffers, whose
-        # batches go down the pipe. float32, as the file stores them.
-        self._own = (np.empty(flush_every, dtype=np.float64),
-                     np.empty((flush_every, model.nbody, 3), dtype=np.float32),
-                     np.empty((flush_every, model.nbody, 4), dtype=np.float32))
-        self._slots = self._writer.pose_slots(flush_every, model.nbody)
+        # batches go down the pipe.
+        self._model = model
+        self._nq, self._nmocap = int(model.nq), int(model.nmocap)
+        width = self._nq + 7 * self._nmocap
+        self._own = (np.empty(flush_every), np.empty((flush_every, width)))
+        self._slots = self._writer.pose_slots(flush_every, width)
         self._filling: PoseSlot | None = None  # the slot the samples go to (None: our own)
-        self._times, self._pos, self._quat = self._own
+        self._times, self._rows_of = self._own
         self._fill_next()
-        self._data: Any = None  # the MjData last sampled, and views of its poses
-        self._xpos = self._xquat = np.empty(0)
         self._buffered = 0
         self._sent = 0  # samples sent to the writer
         self._rows = 0
@@ -137,17 +143,35 @@ class Recorder:
         return self._rows
 
     def record_pose(self, data: Any) -> None:
-        """Sample the moving bodies' world poses at `data.time` (cheap: a copy; which bodies
-        moved is worked out per batch by the writer)."""
+        """Sample the bodies' poses at `data.time`: a copy of the state they follow from
+        (the writer works out the poses, and which bodies moved, per batch)."""
         row = self._buffered
-        if data is not self._data:  # the arrays' views, made once (a MjData never moves them)
-            self._data, self._xpos, self._xquat = data, data.xpos, data.xquat
-        self._pos[row] = self._xpos  # every body: a plain copy is cheaper than picking some
-        self._quat[row] = self._xquat
+        mujoco.mj_getState(self._model, data, self._rows_of[row], SAMPLED_STATE)
         self._time = self._times[row] = data.time
         self._buffered = row = row + 1
         if row >= self._flush_every:
             self.flush()
+
+    def record_samples(self, samples: Any) -> None:
+        """Sample the bodies' poses at many times at once: `samples` holds `times` (n,),
+        `qpos` (n, nq), `mocap_pos` (n, nmocap, 3), `mocap_quat` (n, nmocap, 4), as
+        `sim.world.Samples` does."""
+        count, done = len(samples.times), 0
+        nq, pos_end = self._nq, self._nq + 3 * self._nmocap
+        while done < count:
+            row = self._buffered
+            take = min(count - done, self._flush_every - row)
+            rows, picked = self._rows_of[row : row + take], slice(done, done + take)
+            rows[:, :nq] = samples.qpos[picked]
+            rows[:, nq:pos_end] = samples.mocap_pos[picked].reshape(take, pos_end - nq)
+            rows[:, pos_end:] = samples.mocap_quat[picked].reshape(take, 4 * self._nmocap)
+            self._times[row : row + take] = samples.times[picked]
+            self._buffered = row + take
+            done += take
+            if self._buffered >= self._flush_every:
+                self.flush()
+        if count:
+            self._time = float(samples.times[-1])
 
     def flush(self) -> None:
         """Send the buffered poses of the moving bodies to the writer (one ``send_columns``
@@ -162,8 +186,7 @@ class Recorder:
         else:
             # every body: contiguous slices go to the writer straight from these buffers (a
             # gather of the moving bodies was a copy more, ~50 us a batch); it picks them
-            self._send(("poses", self._sid, self._pos[:rows], self._quat[:rows],
-                        self._times[:rows]))
+            self._send(("poses", self._sid, self._rows_of[:rows], self._times[:rows]))
         self._fill_next()
 
     def _fill_next(self) -> None:
@@ -172,8 +195,8 @@ class Recorder:
         free = [s for s in self._slots or () if not s.busy and s is not self._filling]
         self._filling = free[0] if free else None
         target = self._filling
-        self._times, self._pos, self._quat = (
-            (target.times, target.pos, target.quat) if target is not None else self._own)
+        self._times, self._rows_of = (
+            (target.times, target.rows) if target is not None else self._own)
 
     def checkpoint(self, wait: bool = True) -> None:
         """Have everything so far written to the file. With `wait`, return once it is there

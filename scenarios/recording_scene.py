@@ -76,12 +76,14 @@ _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8
 
 SCENE_ARRAYS = (
     "body_parentid", "body_weldid", "body_mocapid", "body_pos", "body_quat",
+    "body_jntadr", "body_jntnum", "jnt_type", "jnt_qposadr", "jnt_pos", "jnt_axis", "qpos0",
     "geom_type", "geom_size", "geom_rgba", "geom_matid", "geom_group", "geom_bodyid",
     "geom_pos", "geom_quat", "geom_dataid",
     "mat_rgba", "mat_texid", "tex_adr", "tex_width", "tex_height", "tex_nchannel", "tex_data",
     "mesh_vertadr", "mesh_vertnum", "mesh_faceadr", "mesh_facenum", "mesh_vert", "mesh_face",
 )
-"""The model arrays a recording reads (under MuJoCo's names)."""
+"""The model arrays a recording reads (under MuJoCo's names): what it draws, and what the
+bodies' poses follow from."""
 
 
 class SceneModel:

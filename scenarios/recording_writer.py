@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.kinematics import Kinematics
 from scenarios.pose_arena import Arena, PoseSlot, SlotRef, read_slot, release_slot
 from scenarios.recording_scene import (
     BELIEF,
@@ -112,6 +113,8 @@ _STATIC_CHUNKS: dict[tuple[Any, ...], list[Any]] = {}
 """This writer's static chunks by scene and goals: a recording of a scene drawn before sends
 the same chunks again (drawing the corrigibility scene cost the writer 15.7 ms of CPU a
 recording, of which building the archetypes and logging them was ~11 ms)."""
+_KINEMATICS: dict[bytes, Kinematics] = {}
+"""This writer's kinematic trees by scene (building one cost ~5 ms of CPU a recording)."""
 
 
 def _static_chunk(entity: str, *archetypes: Any) -> Any:
@@ -139,6 +142,14 @@ class Session:
         self.bodies = moving_bodies(model)
         self._columns = np.asarray(self.bodies, dtype=np.intp)  # of a batch's every-body rows
         self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
+        scene = model if isinstance(model, SceneModel) else SceneModel.of(model)
+        self._digest = scene.digest()
+        self.kinematics = _KINEMATICS.get(self._digest) or Kinematics(model)
+        if len(_KINEMATICS) >= STATIC_SCENES_KEPT and self._digest not in _KINEMATICS:
+            _KINEMATICS.pop(next(iter(_KINEMATICS)))  # the oldest
+        _KINEMATICS[self._digest] = self.kinematics
+        self._nq = len(model.qpos0)
+        self._nmocap = int(np.max(model.body_mocapid, initial=-1)) + 1
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
         self._pose_descriptors: tuple[Any, Any] | None = None
@@ -152,8 +163,7 @@ class Session:
         self._log_static_scene()
 
     def _log_static_scene(self) -> None:
-        scene = self.model if isinstance(self.model, SceneModel) else SceneModel.of(self.model)
-        key = (scene.digest(), self.goals, self.true_goal)
+        key = (self._digest, self.goals, self.true_goal)
         chunks = _STATIC_CHUNKS.get(key)
         if chunks is None:
             chunks = self._static_chunks()
@@ -208,9 +218,19 @@ class Session:
         self.last_cells = cells[-1]
         return (cells != previous).any(axis=2)
 
+    def samples(self, rows: np.ndarray, times: np.ndarray) -> None:
+        """A batch of physics samples (`Recorder` rows: qpos, mocap positions, mocap
+        quaternions): the bodies' poses worked out here (`scenarios.kinematics`), then
+        written as by `poses`."""
+        nq, nmocap = self._nq, self._nmocap
+        pos, quat = self.kinematics.body_poses(
+            rows[:, :nq], rows[:, nq : nq + 3 * nmocap].reshape(len(rows), nmocap, 3),
+            rows[:, nq + 3 * nmocap :].reshape(len(rows), nmocap, 4))
+        self.poses(pos, quat, times)
+
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
-        """A batch of samples (rows, every body, 3 | 4): one ``send_columns`` per moving body
-        that moved in it.
+        """A batch of body poses (rows, every body, 3 | 4): one ``send_columns`` per moving
+        body that moved in it.
 
         The Arrow columns are built once for the whole batch, body after body, and each body
         sends its slice of them (zero-copy): a send of 240 rows built through
@@ -325,7 +345,7 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
                 failed[sid] = f"{type(exc).__name__}: {exc}"
                 reply(("failed", sid, failed[sid]))
         elif op == "poses":
-            _run(sessions, failed, sid, reply, partial(_call, "poses", tuple(args)))
+            _run(sessions, failed, sid, reply, partial(_call, "samples", tuple(args)))
         elif op in ("log", "logs"):  # "logs": [(at, entity, kind, payload), ...]
             for entry in (args,) if op == "log" else args[0]:
                 if sid in failed:
@@ -453,7 +473,7 @@ class Writer:
         """Carry messages to the writer, in order."""
         raise NotImplementedError
 
-    def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
+    def pose_slots(self, capacity: int, width: int) -> tuple[PoseSlot, PoseSlot] | None:
         """Two shared pose buffers for a recorder, if this writer shares memory (see
         `scenarios.pose_arena`); a "poses" message may then carry a `SlotRef` of one."""
         return None
@@ -573,8 +593,8 @@ class ProcessWriter(Writer):
                 if written:
                     views[0] = views[0][written:]
 
-    def pose_slots(self, capacity: int, bodies: int) -> tuple[PoseSlot, PoseSlot] | None:
-        return self._arena.take(capacity, bodies) if self._arena is not None else None
+    def pose_slots(self, capacity: int, width: int) -> tuple[PoseSlot, PoseSlot] | None:
+        return self._arena.take(capacity, width) if self._arena is not None else None
 
     def give_slots(self, slots: tuple[PoseSlot, PoseSlot]) -> None:
         if self._arena is not None:

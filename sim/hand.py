@@ -273,12 +273,7 @@ class Hand:
     def _move_to(self, goal: np.ndarray, yaw: float | None = None) -> None:
         """Move the hand along a segment, one physics step per pose."""
         positions, quats = self._segment(np.asarray(goal, dtype=float), yaw)
-        data, mocap, step = self.world.data, self._mocap, self.world.step
-        mocap_pos, mocap_quat = data.mocap_pos, data.mocap_quat  # views, looked up once
-        for pos, quat in zip(positions, quats, strict=True):
-            mocap_pos[mocap] = pos
-            mocap_quat[mocap] = quat
-            step()
+        self.world.move_mocap(self._mocap, positions, quats)
 
     def _hold_still(self, duration: float) -> None:
         self.world.step(max(1, round(duration / self.world.timestep)))

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Literal
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from sim.angles import yaw_quat
@@ -37,10 +38,44 @@ TickListener = Callable[["World"], None]
 """Called with the world after the physics steps it asked for (see `World.add_listener`)."""
 
 
+@dataclass(frozen=True)
+class Samples:
+    """A listener's steps inside an open-loop run (`World.drive`, `World.move_mocap`): row i
+    is the state after its i-th step, as `mj_getState` has it. Body poses are not in it: they
+    follow from `qpos` and the mocap poses (forward kinematics), for whoever needs them."""
+
+    steps: np.ndarray
+    """(n,) physics step counts since the reset."""
+    times: np.ndarray
+    """(n,) simulated seconds."""
+    qpos: np.ndarray
+    """(n, nq) joint positions."""
+    mocap_pos: np.ndarray
+    """(n, nmocap, 3) mocap body positions."""
+    mocap_quat: np.ndarray
+    """(n, nmocap, 4) mocap body orientations (w, x, y, z)."""
+
+
+SamplesListener = Callable[["World", Samples], None]
+"""Called after an open-loop run with the states of the listener's steps inside it."""
+
+
 @dataclass
 class _Listener:
     fn: TickListener
     every: int
+    on_samples: SamplesListener | None = None
+
+
+_FULL_STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+_OPEN_LOOP_INPUTS = int(
+    mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_EQ_ACTIVE
+    | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+"""The inputs an open-loop run sets at every step: all of them, since `mujoco.rollout` puts
+those it is not given back to the model's defaults (the hand's welds would drop, its mocap
+body jump home). Applied forces are added where some are set."""
+_APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+_ROLLOUT = mujoco.rollout.Rollout(nthread=0)  # on the calling thread: no pool to start
 
 
 class World:
@@ -95,6 +130,8 @@ class World:
         """Physics steps taken since the last reset."""
         self._listeners: list[_Listener] = []
         self._next_due: float = math.inf  # the step count at which a listener is next due
+        self._state0 = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))  # an open loop's start
+        self._warm0 = np.empty(model.nv)
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
@@ -263,11 +300,16 @@ class World:
             self._hold_position_servos()
         mujoco.mj_forward(self.model, self.data)
 
-    def add_listener(self, fn: TickListener, every: int = 1) -> None:
-        """Call `fn(world)` after every `every`-th physics step (counted from the reset)."""
+    def add_listener(self, fn: TickListener, every: int = 1,
+                     on_samples: SamplesListener | None = None) -> None:
+        """Call `fn(world)` after every `every`-th physics step (counted from the reset).
+
+        With `on_samples`, open-loop runs (`drive`, `move_mocap`) call `on_samples(world,
+        samples)` once, after the run, with the states of the listener's steps in it, instead
+        of stepping one step at a time to call `fn` at each."""
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
-        self._listeners.append(_Listener(fn, int(every)))
+        self._listeners.append(_Listener(fn, int(every), on_samples))
         self._schedule()
 
     def remove_listener(self, fn: TickListener) -> None:
@@ -297,10 +339,16 @@ class World:
                 item.fn(self)
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by n timesteps, calling listeners at their steps."""
+        """Advance the physics by n timesteps, calling listeners at their steps (or, if
+        they all take `Samples`, after the n steps: an open-loop run of the inputs as they
+        are, see `move_mocap`)."""
         if self.steps + n < self._next_due:  # no listener due: one call, no bookkeeping
             mujoco.mj_step(self.model, self.data, nstep=n)
             self.steps += n
+            return
+        inputs = self._open_loop_inputs(n) if n > 1 else None
+        if inputs is not None:
+            self._run_open_loop(inputs)
             return
         while n > 0:
             block = int(min(self._next_due - self.steps, n))
@@ -313,20 +361,52 @@ class World:
     def drive(self, actuators: np.ndarray, targets: np.ndarray, steps_per_row: int = 1) -> None:
         """`steps_per_row` physics steps per row of `targets` (k, len(actuators)), the row
         written to those actuators' controls first: a servo path sampled at the physics rate
-        (or every few steps). Listeners are called at their steps, as by `step`."""
+        (or every few steps). An open-loop run (see `move_mocap`)."""
         ids = np.asarray(actuators, dtype=int)
+        rows = np.asarray(targets, dtype=float)
+        if len(rows) == 0:
+            return
+        if steps_per_row != 1:
+            rows = np.repeat(rows, steps_per_row, axis=0)
+        inputs = self._open_loop_inputs(len(rows))
+        if inputs is not None:
+            inputs[:, ids] = rows  # the controls lead every input row (mjtState's order)
+            self._run_open_loop(inputs)
+            return
         contiguous = len(ids) > 0 and bool(np.all(np.diff(ids) == 1))
         index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids  # a slice is cheaper
         ctrl, model, data, step = self.data.ctrl, self.model, self.data, mujoco.mj_step
-        for row in targets:
+        for row in rows:
             ctrl[index] = row
-            if steps_per_row != 1:
-                self.step(steps_per_row)
-            else:  # `step(1)`, inlined: ~10k calls
-                step(model, data)
-                self.steps += 1
-                if self.steps >= self._next_due:
-                    self._call_listeners()
+            step(model, data)  # `step(1)`, inlined: ~10k calls
+            self.steps += 1
+            if self.steps >= self._next_due:
+                self._call_listeners()
+
+    def move_mocap(self, mocap: int, positions: np.ndarray, quats: np.ndarray) -> None:
+        """One physics step per pose of mocap body number `mocap`: positions (k, 3) and
+        quaternions (k, 4, w x y z), each written before its step.
+
+        Like `drive`, an open-loop run: its steps run inside MuJoCo (`mujoco.rollout`, no
+        Python between them, the same states bit for bit), and listeners that take
+        `Samples` get the states of their steps in one call once the run is over. While a
+        listener without `on_samples` is due, the run goes step by step instead and calls it
+        at its steps."""
+        positions, quats = np.asarray(positions, dtype=float), np.asarray(quats, dtype=float)
+        if len(positions) == 0:
+            return
+        inputs = self._open_loop_inputs(len(positions))
+        if inputs is not None:
+            pos_at, quat_at = self._mocap_columns()
+            inputs[:, pos_at + 3 * mocap : pos_at + 3 * mocap + 3] = positions
+            inputs[:, quat_at + 4 * mocap : quat_at + 4 * mocap + 4] = quats
+            self._run_open_loop(inputs)
+            return
+        mocap_pos, mocap_quat = self.data.mocap_pos, self.data.mocap_quat
+        for pos, quat in zip(positions, quats, strict=True):
+            mocap_pos[mocap] = pos
+            mocap_quat[mocap] = quat
+            self.step()
 
     def settle(
         self,
@@ -377,6 +457,61 @@ class World:
             if is_joint and is_servo and self.model.actuator_biasprm[act, 1] != 0.0:
                 joint = self.model.actuator_trnid[act, 0]
                 self.data.ctrl[act] = self.data.qpos[self.model.jnt_qposadr[joint]]
+
+    def _open_loop_inputs(self, steps: int) -> np.ndarray | None:
+        """The inputs of `steps` open-loop steps as they are now, one row a step, for the
+        caller to change (`_run_open_loop`'s layout); None if a listener without
+        `on_samples` is due in them (the run then goes step by step)."""
+        if self.steps + steps >= self._next_due and any(
+                item.on_samples is None for item in self._listeners):
+            return None
+        spec = self._input_spec()
+        row = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, row, spec)
+        return np.tile(row, (steps, 1))
+
+    def _input_spec(self) -> int:
+        data = self.data
+        applied = bool(data.qfrc_applied.any() or data.xfrc_applied.any())
+        return _OPEN_LOOP_INPUTS | (_APPLIED if applied else 0)
+
+    def _mocap_columns(self) -> tuple[int, int]:
+        """Where the mocap positions and quaternions start in an input row."""
+        spec, model = self._input_spec(), self.model
+        pos_bit = int(mujoco.mjtState.mjSTATE_MOCAP_POS)
+        quat_bit = int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+        return (mujoco.mj_stateSize(model, spec & (pos_bit - 1)),
+                mujoco.mj_stateSize(model, spec & (quat_bit - 1)))
+
+    def _run_open_loop(self, inputs: np.ndarray) -> None:
+        """Step once per row of `inputs` inside MuJoCo, then hand the listeners due in the
+        run their samples."""
+        model, data, count = self.model, self.data, len(inputs)
+        start = self.steps
+        spec = self._input_spec()
+        mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
+        self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
+        due = start + count >= self._next_due
+        states = np.empty((1, count, self._state0.size)) if due else None
+        _ROLLOUT.rollout([model], [data], self._state0[None], np.ascontiguousarray(inputs)[None],
+                         control_spec=spec, skip_checks=True, nstep=count,
+                         initial_warmstart=self._warm0[None], state=states)
+        self.steps = start + count
+        if states is None:
+            return
+        self._schedule()
+        pos_at, quat_at = self._mocap_columns()
+        nq, nmocap = model.nq, model.nmocap
+        for item in list(self._listeners):
+            steps = np.arange(start + item.every - start % item.every, self.steps + 1, item.every)
+            if steps.size == 0 or item.on_samples is None:
+                continue
+            rows = steps - start - 1
+            picked, given, n = states[0, rows], inputs[rows], len(rows)
+            item.on_samples(self, Samples(
+                steps=steps, times=picked[:, 0], qpos=picked[:, 1 : 1 + nq],
+                mocap_pos=given[:, pos_at : pos_at + 3 * nmocap].reshape(n, nmocap, 3),
+                mocap_quat=given[:, quat_at : quat_at + 4 * nmocap].reshape(n, nmocap, 4)))
 
 
 _COMPILED: dict[tuple[object, ...], mujoco.MjModel] = {}

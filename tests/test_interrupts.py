@@ -170,7 +170,9 @@ def test_sigkill_of_a_single_process_run_keeps_the_journal(tmp_path: Path) -> No
 
 @pytest.mark.slow
 def test_sigint_with_recording_closes_the_recording(tmp_path: Path) -> None:
-    process = _start(tmp_path, "--robot", "ppbr")
+    # filmed, so that the signal lands mid-episode: recorded alone, the episode is over
+    # ~0.25 s after its first step, and once in a full suite here the signal came too late
+    process = _start(tmp_path, "--robot", "ppbr", "--video")
     _wait_for_steps(tmp_path, ("ppbr",), process)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=GONE_TIMEOUT_S)

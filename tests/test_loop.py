@@ -170,3 +170,49 @@ def test_choose_cell_refuses_an_action_of_another_structure() -> None:
     frame = LatticeFrame.on_table(0.5, 0.0, 0.0)
     with pytest.raises(NotOnePlacement):
         choose_cell(frame, frozenset({(0, 0, 0)}), canonical([(0, 0, 0), (1, 0, 0), (2, 0, 0)]))
+
+
+class _Sampler:
+    """An observer that asks for physics ticks, and says whether it takes batches of them."""
+
+    tick_hz = 60.0
+
+    def __init__(self, takes_samples: bool) -> None:
+        self.takes_samples = takes_samples
+        self.batches = self.singles = 0
+        self.times: list[float] = []
+
+    def notify(self, event: object) -> None:
+        from scenarios.events import PhysicsTick
+
+        if isinstance(event, PhysicsTick):
+            if event.samples is not None:
+                self.batches += 1
+                self.times.extend(event.samples.times.tolist())
+            else:
+                self.singles += 1
+                self.times.append(event.physics.time)
+
+    def close(self) -> None:
+        return None
+
+
+@pytest.mark.slow
+def test_ticks_come_in_batches_only_where_every_ticked_observer_takes_them() -> None:
+    """The arm's paths and the hand's segments hand their samples over in one tick each, at
+    the same times as one tick a sample; an observer that takes no batches beside one that
+    does gets single ticks, and so does its neighbour."""
+    from scenarios.worlds.physical import PhysicalWorld
+
+    def ticks(*observers: _Sampler) -> None:
+        play(SETUP, PhysicalWorld(seed=0, anchor_xy=(0.55, 0.0), anchor_yaw=0.0),
+             observers=observers)
+
+    batched, single = _Sampler(True), _Sampler(False)
+    ticks(batched)
+    ticks(single)
+    assert batched.batches > 20 and single.batches == 0
+    assert batched.times == single.times  # the same samples, one tick each or in batches
+    both = (_Sampler(True), _Sampler(False))
+    ticks(*both)
+    assert both[0].batches == both[1].batches == 0

@@ -39,12 +39,12 @@ def test_a_slot_is_the_writers_until_it_is_read() -> None:
     slots = arena.take(8, 3)
     assert slots is not None
     slot = slots[0]
-    slot.pos[:2] = np.arange(18, dtype=np.float32).reshape(2, 3, 3)
+    slot.rows[:2] = np.arange(6, dtype=np.float64).reshape(2, 3)
     slot.times[:2] = [0.0, 0.5]
     ref = slot.send(2)
     assert slot.busy and not slots[1].busy
-    pos, _, times = read_slot(arena.buffer, ref)
-    np.testing.assert_array_equal(pos, slot.pos[:2])
+    rows, times = read_slot(arena.buffer, ref)
+    np.testing.assert_array_equal(rows, [[0, 1, 2], [3, 4, 5]])
     np.testing.assert_array_equal(times, [0.0, 0.5])
     release_slot(arena.buffer, ref)
     assert not slot.busy
@@ -59,7 +59,7 @@ def test_reused_memory_starts_free() -> None:
     big = arena.take(32, 9)
     assert big is not None
     for slot in big:
-        slot.pos[:] = 7.0
+        slot.rows[:] = 7.0
         slot.times[:] = 7.0
     arena.give(big)
     small = arena.take(8, 2)
@@ -75,8 +75,9 @@ TINY = """
 
 @needs_memfd
 def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
-    """Through the writer process, the poses travel in the arena and read back as sampled;
-    the recorder's slots go back when it closes."""
+    """Through the writer process, the samples travel in the arena and their poses read
+    back as sampled (the box's height at each sample's time: its qpos; `xpos` after a step
+    is still the pose before it); the recorder's slots go back when it closes."""
     import rerun as rr
 
     model = mujoco.MjModel.from_xml_string(TINY)
@@ -91,9 +92,9 @@ def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
         for _ in range(5):
             mujoco.mj_step(model, data)
         rec.record_pose(data)
-        heights.append(float(data.xpos[1, 2]))
+        heights.append(float(data.qpos[2]))
     taken = free - sum(length for _, length in writer._arena._free)
-    assert taken == 2 * pose_arena.slot_bytes(8, model.nbody)
+    assert taken == 2 * pose_arena.slot_bytes(8, model.nq + 7 * model.nmocap)
     rec.close()
     assert sum(length for _, length in writer._arena._free) == free
     written = []

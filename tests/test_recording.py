@@ -247,6 +247,42 @@ def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_samples_in_batches_record_as_samples_one_by_one(tmp_path: Path) -> None:
+    """`record_samples` (an open-loop run's states, in batches that straddle the pose
+    batches) writes the same poses as `record_pose` at each of those states."""
+    from types import SimpleNamespace
+
+    model = mujoco.MjModel.from_xml_string(TINY)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    one, many = tmp_path / "one.rrd", tmp_path / "many.rrd"
+    taken: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+    with recording.Recorder(one, model, flush_every=16) as rec:
+        for i in range(1, 401):
+            data.mocap_pos[0, 0] = 0.1 * i / 400
+            mujoco.mj_step(model, data)
+            if i % SAMPLE_EVERY == 0:
+                rec.record_pose(data)
+                taken.append((data.time, data.qpos.copy(), data.mocap_pos.copy(),
+                              data.mocap_quat.copy()))
+    with recording.Recorder(many, model, flush_every=16) as rec:
+        for part in (taken[:7], taken[7:30], taken[30:]):
+            rec.record_samples(SimpleNamespace(
+                times=np.array([t for t, *_ in part]), qpos=np.array([q for _, q, _, _ in part]),
+                mocap_pos=np.array([p for *_, p, _ in part]),
+                mocap_quat=np.array([q for *_, q in part])))
+        assert rec.sample_count == len(taken) == 40
+    a, b = _chunks(one), _chunks(many)
+    for body in ("box", "ball", "hand", "finger"):
+        entity = f"/world/bodies/{body}"
+        assert _column(a, entity, "Transform3D:translation") == _column(
+            b, entity, "Transform3D:translation")
+        assert _column(a, entity, "Transform3D:quaternion") == _column(
+            b, entity, "Transform3D:quaternion")
+    _, hand = _column(b, "/world/bodies/hand", "Transform3D:translation")
+    assert len(hand) > 30  # the hand moved all along
+
+
 def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     from scenarios import episode, scenario
 

@@ -213,3 +213,85 @@ def test_listeners_are_called_at_the_multiples_of_their_intervals() -> None:
     assert seen["three"] == [9, 12, 15, 18, 21, 24, 27, 30]
     assert seen["five"] == [20, 25, 30, 35, 40]
     assert world.steps == 40
+
+
+def _weld_and_push(world: World) -> None:
+    """Inputs an open-loop run must keep: the hand's weld to a cube on, a force on another."""
+    import mujoco
+
+    hand = Hand(world)
+    weld = hand._welds["cube_h0"]
+    world.data.eq_active[weld] = 1
+    cube = world.body_id("cube_r0")
+    world.data.xfrc_applied[cube, 2] = 0.5
+    mujoco.mj_forward(world.model, world.data)
+
+
+def test_open_loop_runs_are_the_step_loop_bit_for_bit() -> None:
+    """drive, move_mocap and step(n) with a listener that takes samples run inside MuJoCo,
+    yet leave every state as the step loop does: controls, mocap poses, an active weld and
+    an applied force all stay the inputs of every step."""
+    from planner.arm import ArmIndex
+
+    a, b = World.load(), World.load()
+    for w in (a, b):
+        _weld_and_push(w)
+    a.add_listener(lambda w: None, every=4, on_samples=lambda w, s: None)
+    actuators = ArmIndex.of(a.model).actuators
+    rows = a.data.ctrl[actuators] + np.linspace(0.0, 0.2, 37)[:, None]
+    pos0 = a.data.mocap_pos[0].copy()
+    positions = pos0 + np.linspace(0.0, 0.05, 29)[:, None] * np.array([1.0, 0.0, -1.0])
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (29, 1))
+    a.drive(actuators, rows)
+    a.move_mocap(0, positions, quats)
+    a.step(23)
+    for row in rows:
+        b.data.ctrl[actuators] = row
+        b.step()
+    for pos, quat in zip(positions, quats, strict=True):
+        b.data.mocap_pos[0], b.data.mocap_quat[0] = pos, quat
+        b.step()
+    for _ in range(23):
+        b.step()
+    assert a.steps == b.steps == 37 + 29 + 23
+    for name in ("qpos", "qvel", "ctrl", "mocap_pos", "mocap_quat", "eq_active", "xfrc_applied",
+                 "qacc_warmstart"):
+        np.testing.assert_array_equal(getattr(a.data, name), getattr(b.data, name), err_msg=name)
+    assert a.time == b.time
+
+
+def test_samples_are_the_states_at_the_listeners_steps() -> None:
+    """A listener that takes samples gets, after each open-loop run, the step counts, times,
+    joint positions and mocap poses of its own steps in it, as the step loop has them; a plain
+    listener beside it makes the run go step by step and both are called at their steps."""
+    from planner.arm import ArmIndex
+
+    world, reference = World.load(), World.load()
+    got: list = []
+    world.step(2)
+    world.add_listener(lambda w: None, every=5, on_samples=lambda w, s: got.append(s))
+    actuators = ArmIndex.of(world.model).actuators
+    rows = world.data.ctrl[actuators] + np.linspace(0.0, 0.3, 31)[:, None]
+    world.drive(actuators, rows)
+    reference.step(2)
+    states = {}
+    for row in rows:
+        reference.data.ctrl[actuators] = row
+        reference.step()
+        states[reference.steps] = (reference.time, reference.data.qpos.copy(),
+                                   reference.data.mocap_pos.copy())
+    assert len(got) == 1
+    samples = got[0]
+    assert samples.steps.tolist() == [5, 10, 15, 20, 25, 30]
+    for i, step in enumerate(samples.steps):
+        time_at, qpos, mocap = states[int(step)]
+        assert samples.times[i] == time_at
+        np.testing.assert_array_equal(samples.qpos[i], qpos)
+        np.testing.assert_array_equal(samples.mocap_pos[i], mocap)
+    assert samples.mocap_quat.shape == (6, world.model.nmocap, 4)
+    # beside a plain listener, the run goes step by step and calls both at their steps
+    seen: list[int] = []
+    world.add_listener(lambda w: seen.append(w.steps), every=7)
+    got.clear()
+    world.drive(actuators, rows[:10])
+    assert seen == [35, 42] and got == []

@@ -14,6 +14,8 @@ from typing import Any, Protocol
 from ppbr.blocks import Action, Canonical, Cell
 
 TickFn = Callable[[Any], None]
+SamplesFn = Callable[[Any, Any], None]
+"""Called with the physics and the `sim.world.Samples` of an open-loop run."""
 """Called with the physics (a `sim.world.World`) at the observers' sampling rate."""
 
 
@@ -55,8 +57,11 @@ class TurnWorld(Protocol):
 
     kind: str
 
-    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None) -> WorldInfo:
-        """Set up an episode from a start state; call `on_tick` at `tick_hz` (physics only)."""
+    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None,
+              on_samples: SamplesFn | None = None) -> WorldInfo:
+        """Set up an episode from a start state; call `on_tick` at `tick_hz` (physics only),
+        and `on_samples` at the end of each open-loop run, if given, with the samples of
+        the `tick_hz` steps in it (see `sim.world.World.add_listener`)."""
         ...
 
     def plan(self, actor: str, action: Action, state: Canonical) -> PlacementPlan:

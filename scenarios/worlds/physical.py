@@ -17,7 +17,7 @@ import numpy as np
 
 from ppbr.blocks import Action, Canonical, Cell, realizing_cells
 from scenarios.errors import NotOnePlacement
-from scenarios.worlds.base import Perceived, PlacementPlan, TickFn, WorldInfo
+from scenarios.worlds.base import Perceived, PlacementPlan, SamplesFn, TickFn, WorldInfo
 
 if TYPE_CHECKING:  # the annotations only: mujoco loads when an episode begins
     from planner.pick_place import PickPlace
@@ -123,7 +123,8 @@ class PhysicalWorld:
             raise RuntimeError("the physical world has not begun an episode")
         return self._scene
 
-    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None) -> WorldInfo:
+    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None,
+              on_samples: SamplesFn | None = None) -> WorldInfo:
         from planner.pick_place import PickPlace
         from sim.hand import Hand
         from sim.world import World
@@ -134,7 +135,7 @@ class PhysicalWorld:
         physics.reset(self.seed)
         if on_tick is not None and tick_hz:
             every = max(1, round(1.0 / (tick_hz * physics.timestep)))
-            physics.add_listener(on_tick, every)
+            physics.add_listener(on_tick, every, on_samples)
         # The hand's noise draws from its own stream of the world's seed: the players' draws,
         # and so the symbolic twin, stay the same whatever the noise.
         noise_rng = np.random.default_rng([self.seed, MOTOR_NOISE_STREAM])

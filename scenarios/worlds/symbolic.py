@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ppbr.blocks import Action, Canonical, canonical
-from scenarios.worlds.base import Perceived, PlacementPlan, TickFn, WorldInfo
+from scenarios.worlds.base import Perceived, PlacementPlan, SamplesFn, TickFn, WorldInfo
 
 
 class SymbolicWorld:
@@ -14,7 +14,8 @@ class SymbolicWorld:
     def __init__(self) -> None:
         self.state: Canonical = ()
 
-    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None) -> WorldInfo:
+    def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None,
+              on_samples: SamplesFn | None = None) -> WorldInfo:
         self.state = canonical(start)
         return WorldInfo(self.kind)
 
