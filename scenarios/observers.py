@@ -175,7 +175,8 @@ class RecordingObserver:
         label = _turn_text(record.actor, record.action)
         self._status = (event.state, owners, outlines, f"{label} ({record.decision})")
         self._log_status()
-        rec.checkpoint(wait=False)  # on disk by the next turn's end (at most one in flight)
+        if len(event.state) < event.size:  # the last turn's are written by the close, next
+            rec.checkpoint(wait=False)  # on disk by the next turn's end (one in flight)
 
     def _log_status(self) -> None:
         state, owners, outlines, turn = self._status

@@ -132,6 +132,7 @@ class World:
         self._next_due: float = math.inf  # the step count at which a listener is next due
         self._state0 = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))  # an open loop's start
         self._warm0 = np.empty(model.nv)
+        self._states = np.empty((1, 0, self._state0.size))  # its states, kept for the next
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
@@ -492,7 +493,11 @@ class World:
         mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
         self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
         due = start + count >= self._next_due
-        states = np.empty((1, count, self._state0.size)) if due else None
+        states = None
+        if due:  # the memory of the longest run so far, reused (fresh pages fault when written)
+            if self._states.shape[1] < count:
+                self._states = np.empty((1, count, self._state0.size))
+            states = self._states[:, :count]
         _ROLLOUT.rollout([model], [data], self._state0[None], np.ascontiguousarray(inputs)[None],
                          control_spec=spec, skip_checks=True, nstep=count,
                          initial_warmstart=self._warm0[None], state=states)
