@@ -76,6 +76,9 @@ those it is not given back to the model's defaults (the hand's welds would drop,
 body jump home). Applied forces are added where some are set."""
 _APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 _ROLLOUT = mujoco.rollout.Rollout(nthread=0)  # on the calling thread: no pool to start
+OPEN_LOOP_CHUNK = 240
+"""Steps per rollout call of an open-loop run that listeners sample (240 steps of 3 ms: 0.72 s
+simulated, 40 samples at 60 Hz)."""
 
 
 class World:
@@ -132,7 +135,9 @@ class World:
         self._next_due: float = math.inf  # the step count at which a listener is next due
         self._state0 = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))  # an open loop's start
         self._warm0 = np.empty(model.nv)
-        self._states = np.empty((1, 0, self._state0.size))  # its states, kept for the next
+        # a chunk's states: small enough to stay in cache (rollout writes a state a step;
+        # into a buffer of a whole run, 0.3-0.4 us a step more)
+        self._states = np.empty((1, OPEN_LOOP_CHUNK, self._state0.size))
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
@@ -485,26 +490,41 @@ class World:
                 mujoco.mj_stateSize(model, spec & (quat_bit - 1)))
 
     def _run_open_loop(self, inputs: np.ndarray) -> None:
-        """Step once per row of `inputs` inside MuJoCo, then hand the listeners due in the
-        run their samples."""
-        model, data, count = self.model, self.data, len(inputs)
-        start = self.steps
+        """Step once per row of `inputs` inside MuJoCo. Where listeners are due in the run, it
+        goes in chunks of `OPEN_LOOP_CHUNK` steps, each recording its states, and hands
+        those listeners their samples after each chunk."""
+        count = len(inputs)
         spec = self._input_spec()
+        inputs = np.ascontiguousarray(inputs)
+        if self.steps + count < self._next_due:
+            self._roll(inputs, spec, None)
+            return
+        done = 0
+        while done < count:
+            part = inputs[done : done + OPEN_LOOP_CHUNK]
+            states = self._states[:, : len(part)]
+            start = self.steps
+            self._roll(part, spec, states)
+            done += len(part)
+            if self.steps < self._next_due:
+                continue
+            self._schedule()
+            self._hand_samples(start, states[0], part)
+
+    def _roll(self, inputs: np.ndarray, spec: int, states: np.ndarray | None) -> None:
+        """One `mujoco.rollout` of `inputs` from the world's state; its states into `states`
+        (1, len(inputs), nstate) if given."""
+        model, data = self.model, self.data
         mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
         self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
-        due = start + count >= self._next_due
-        states = None
-        if due:  # the memory of the longest run so far, reused (fresh pages fault when written)
-            if self._states.shape[1] < count:
-                self._states = np.empty((1, count, self._state0.size))
-            states = self._states[:, :count]
-        _ROLLOUT.rollout([model], [data], self._state0[None], np.ascontiguousarray(inputs)[None],
-                         control_spec=spec, skip_checks=True, nstep=count,
+        _ROLLOUT.rollout([model], [data], self._state0[None], inputs[None], control_spec=spec,
+                         skip_checks=True, nstep=len(inputs),
                          initial_warmstart=self._warm0[None], state=states)
-        self.steps = start + count
-        if states is None:
-            return
-        self._schedule()
+        self.steps += len(inputs)
+
+    def _hand_samples(self, start: int, states: np.ndarray, inputs: np.ndarray) -> None:
+        """Give each listener that takes samples the states of its steps after `start`."""
+        model = self.model
         pos_at, quat_at = self._mocap_columns()
         nq, nmocap = model.nq, model.nmocap
         for item in list(self._listeners):
@@ -512,7 +532,7 @@ class World:
             if steps.size == 0 or item.on_samples is None:
                 continue
             rows = steps - start - 1
-            picked, given, n = states[0, rows], inputs[rows], len(rows)
+            picked, given, n = states[rows], inputs[rows], len(rows)
             item.on_samples(self, Samples(
                 steps=steps, times=picked[:, 0], qpos=picked[:, 1 : 1 + nq],
                 mocap_pos=given[:, pos_at : pos_at + 3 * nmocap].reshape(n, nmocap, 3),

@@ -295,3 +295,30 @@ def test_samples_are_the_states_at_the_listeners_steps() -> None:
     got.clear()
     world.drive(actuators, rows[:10])
     assert seen == [35, 42] and got == []
+
+
+def test_a_long_run_hands_its_samples_over_chunk_by_chunk() -> None:
+    """A run longer than OPEN_LOOP_CHUNK records its states chunk by chunk: the samples of
+    all chunks are the listener's steps, across the chunks' ends, with the step loop's
+    states."""
+    from planner.arm import ArmIndex
+    from sim.world import OPEN_LOOP_CHUNK
+
+    world, reference = World.load(), World.load()
+    got: list = []
+    world.add_listener(lambda w: None, every=7, on_samples=lambda w, s: got.append(s))
+    actuators = ArmIndex.of(world.model).actuators
+    count = 2 * OPEN_LOOP_CHUNK + 45
+    rows = world.data.ctrl[actuators] + np.linspace(0.0, 0.4, count)[:, None]
+    world.drive(actuators, rows)
+    qpos = {}
+    for row in rows:
+        reference.data.ctrl[actuators] = row
+        reference.step()
+        qpos[reference.steps] = reference.data.qpos.copy()
+    assert len(got) == 3
+    steps = np.concatenate([s.steps for s in got])
+    assert steps.tolist() == list(range(7, count + 1, 7))
+    for samples in got:
+        for step, row in zip(samples.steps, samples.qpos, strict=True):
+            np.testing.assert_array_equal(row, qpos[int(step)])
