@@ -5,9 +5,10 @@
 Plays the scenario once to warm up (imports, first compiles), then `--repeat` times with a
 stopwatch around a few entry points, and prints each group's exclusive time (a group's time
 minus the groups called inside it: a perception's settle steps count as physics) for the
-fastest run. "Python glue" is the rest of the episode: the planner's path following, the
-hand, settling checks, the turn loop. The stopwatches cost about 1 us per call (mj_step runs
-~16,000 times), counted in the group they wrap.
+fastest run. Physics is `mj_step` and the open-loop runs (`mujoco.rollout` over the arm's
+paths, the hand's segments, the waits). "Python glue" is the rest of the episode: the
+planner's path following, the hand, settling checks, the turn loop. The stopwatches cost
+about 1 us per call, counted in the group they wrap.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 GLUE = "Python glue (planner, hand, settling, loop)"
+PHYSICS = "physics (mj_step, rollout)"
 
 
 class Stopwatches:
@@ -58,8 +60,11 @@ def instrument(watches: Stopwatches) -> None:
     import scenarios.observers
     import scenarios.recording
     import sim.perception
+    import sim.world
 
-    mujoco.mj_step = watches.wrap("physics (mj_step)", mujoco.mj_step)
+    mujoco.mj_step = watches.wrap(PHYSICS, mujoco.mj_step)
+    roll = sim.world.World._roll
+    sim.world.World._roll = watches.wrap(PHYSICS, roll)  # type: ignore[method-assign]
     ik = planner.trajectory.ArmIk
     ik.solve = watches.wrap("IK solves (mink + daqp)", ik.solve)  # type: ignore[method-assign]
     planner.trajectory.line = watches.wrap("tool paths (besides IK)", planner.trajectory.line)
