@@ -10,7 +10,8 @@ The episode adds the symbolic structure (cells coloured by who placed them, each
 outline aligned to it), the R1/R3 beliefs over the goals as step plots held to the end, a text
 panel with the symbolic state and the last decision, a log of actions and events, and camera
 images. Every Rerun call runs in a writer process (scenarios.recording_writer): the episode's
-process only copies poses and sends plain data, its logs together with the next pose batch,
+process only copies the state the poses follow from (qpos and the mocap poses; the writer
+works out the poses) and sends plain data, its logs together with the next pose batch,
 checkpoint or close. Crash safety: `checkpoint` (called at each completed turn) has
 everything logged written to the file, one checkpoint in flight at a time; a killed
 episode's writer still closes the file with all it was sent (all but the last pose batch's

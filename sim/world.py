@@ -86,7 +86,9 @@ class World:
 
     Observers (recorders, video) listen to the physics through `add_listener`: the world calls
     them every `every` steps and advances in `mj_step(..., nstep=k)` blocks in between, so an
-    observer sampling at 60 Hz costs nothing on the other steps.
+    observer sampling at 60 Hz costs nothing on the other steps; in open-loop runs (`drive`,
+    `move_mocap`, `step(n)`) a listener that takes `Samples` gets its steps' states in one
+    call per chunk of the run.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:
@@ -310,9 +312,10 @@ class World:
                      on_samples: SamplesListener | None = None) -> None:
         """Call `fn(world)` after every `every`-th physics step (counted from the reset).
 
-        With `on_samples`, open-loop runs (`drive`, `move_mocap`) call `on_samples(world,
-        samples)` once, after the run, with the states of the listener's steps in it, instead
-        of stepping one step at a time to call `fn` at each."""
+        With `on_samples`, open-loop runs (`drive`, `move_mocap`, `step(n)`) call
+        `on_samples(world, samples)` after each chunk of the run with the states of the
+        listener's steps in it, instead of stepping one step at a time to call `fn` at each
+        (while every listener has `on_samples`)."""
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
         self._listeners.append(_Listener(fn, int(every), on_samples))
@@ -395,9 +398,9 @@ class World:
 
         Like `drive`, an open-loop run: its steps run inside MuJoCo (`mujoco.rollout`, no
         Python between them, the same states bit for bit), and listeners that take
-        `Samples` get the states of their steps in one call once the run is over. While a
-        listener without `on_samples` is due, the run goes step by step instead and calls it
-        at its steps."""
+        `Samples` get the states of their steps in one call per `OPEN_LOOP_CHUNK` steps.
+        While a listener without `on_samples` is due, the run goes step by step instead and
+        calls it at its steps."""
         positions, quats = np.asarray(positions, dtype=float), np.asarray(quats, dtype=float)
         if len(positions) == 0:
             return
