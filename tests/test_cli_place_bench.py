@@ -82,3 +82,25 @@ def test_bench_rejects_unknown_suites_with_exit_2(
     assert main(["bench", *argv]) == 2
     err = capsys.readouterr().err
     assert named in err and err.count("\n") == 1
+
+
+def test_the_place_clock_counts_the_steps_of_open_loop_runs() -> None:
+    """The trials' simulated time and physics time come from the world's step count and
+    MuJoCo's step timer, so the arm's paths and the hand's segments (run inside
+    mujoco.rollout, with no Python call per step) count as much as single steps."""
+    import numpy as np
+
+    from planner.arm import ArmIndex
+    from scenarios.commands.place import _physics_clock
+    from sim.world import World
+
+    world = World.load()
+    steps0, wall0 = _physics_clock(world)
+    actuators = ArmIndex.of(world.model).actuators
+    world.drive(actuators, world.data.ctrl[actuators] + np.linspace(0, 0.1, 40)[:, None])
+    pos = world.data.mocap_pos[0] + np.zeros((25, 3))
+    world.move_mocap(0, pos, np.tile([1.0, 0, 0, 0], (25, 1)))
+    world.step(5)
+    steps, wall = _physics_clock(world)
+    assert steps - steps0 == 40 + 25 + 5
+    assert wall > wall0

@@ -128,7 +128,6 @@ def run_trials(
 
     world = World.load(gripper=gripper)  # type: ignore[arg-type]
     tally = Tally()
-    _time_physics(world, tally)
     planner = PickPlace(gripper=gripper)  # type: ignore[arg-type]
     trial_fn = run_trial if gripper == "jaws" else run_suction_trial
     hand = Hand(world)
@@ -137,7 +136,11 @@ def run_trials(
     for done, trial in enumerate(range(start, start + trials), 1):
         world.reset(seed * 100_003 + trial)
         first = len(tally.position_errors)
+        stepped = _physics_clock(world)
         problem = trial_fn(world, planner, hand, trial_rng(seed, trial), tally)
+        steps, stepping = np.subtract(_physics_clock(world), stepped)
+        tally.sim_time += steps * world.timestep
+        tally.physics_wall += stepping
         tally.placement_trials += [trial] * (len(tally.position_errors) - first)
         if problem is None:
             tally.successes += 1
@@ -222,17 +225,12 @@ def _stats(values: tuple[float, ...]) -> dict[str, float]:
     return {"median": float(np.median(values)), "max": float(np.max(values))}
 
 
-def _time_physics(world: Any, tally: Tally) -> None:
-    """Count simulated time and the wall time spent stepping, for every step of the world."""
-    step = world.step
+def _physics_clock(world: Any) -> tuple[int, float]:
+    """The world's steps so far and MuJoCo's own timer of the wall time inside `mj_step`
+    (which also runs inside the open-loop runs, where no Python call wraps a step)."""
+    import mujoco
 
-    def timed_step(n: int = 1) -> None:
-        t0 = time.perf_counter()
-        step(n)
-        tally.physics_wall += time.perf_counter() - t0
-        tally.sim_time += n * world.timestep
-
-    world.step = timed_step
+    return world.steps, float(world.data.timer[mujoco.mjtTimer.mjTIMER_STEP].duration)
 
 
 def run_trial(
