@@ -40,8 +40,8 @@ TickListener = Callable[["World"], None]
 
 @dataclass(frozen=True)
 class Samples:
-    """A listener's steps inside an open-loop run (`World.drive`, `World.move_mocap`): row i
-    is the state after its i-th step, as `mj_getState` has it. Body poses are not in it: they
+    """A listener's steps inside (a chunk of) an open-loop run (`World.drive`, `move_mocap`,
+    `step(n)`): row i is the state after step `steps[i]`. Body poses are not in it: they
     follow from `qpos` and the mocap poses (forward kinematics), for whoever needs them."""
 
     steps: np.ndarray
@@ -57,7 +57,7 @@ class Samples:
 
 
 SamplesListener = Callable[["World", Samples], None]
-"""Called after an open-loop run with the states of the listener's steps inside it."""
+"""Called after each chunk of an open-loop run with the states of the listener's steps in it."""
 
 
 @dataclass
