@@ -75,7 +75,6 @@ _OPEN_LOOP_INPUTS = int(
 those it is not given back to the model's defaults (the hand's welds would drop, its mocap
 body jump home). Applied forces are added where some are set."""
 _APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
-_ROLLOUT = mujoco.rollout.Rollout(nthread=0)  # on the calling thread: no pool to start
 OPEN_LOOP_CHUNK = 240
 """Steps per rollout call of an open-loop run that listeners sample (240 steps of 3 ms: 0.72 s
 simulated, 40 samples at 60 Hz)."""
@@ -140,6 +139,9 @@ class World:
         # a chunk's states: small enough to stay in cache (rollout writes a state a step;
         # into a buffer of a whole run, 0.3-0.4 us a step more)
         self._states = np.empty((1, OPEN_LOOP_CHUNK, self._state0.size))
+        # on the calling thread (no pool to start); one per world, as worlds may live on
+        # threads of their own
+        self._rollout = mujoco.rollout.Rollout(nthread=0)
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, gripper: Gripper = "jaws") -> World:
@@ -520,7 +522,7 @@ class World:
         model, data = self.model, self.data
         mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
         self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
-        _ROLLOUT.rollout([model], [data], self._state0[None], inputs[None], control_spec=spec,
+        self._rollout.rollout([model], [data], self._state0[None], inputs[None], control_spec=spec,
                          skip_checks=True, nstep=len(inputs),
                          initial_warmstart=self._warm0[None], state=states)
         self.steps += len(inputs)
