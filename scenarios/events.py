@@ -35,9 +35,10 @@ class PhysicsTick:
     """The physics advanced; `physics` is the `sim.world.World` (read model, data, time).
 
     Where every observer that asks for ticks `takes_samples`, an open-loop run of the physics
-    (the arm along a path, the hand along a segment) ends in one tick whose `samples` hold
-    the states at its observers' steps inside it (`sim.world.Samples`); otherwise, and always
-    where `samples` is None, `physics.data` is the sample."""
+    (the arm along a path, the hand along a segment, a wait) ticks once per chunk of
+    `sim.world.OPEN_LOOP_CHUNK` steps that holds a sample, with `samples` holding the states
+    at the observers' steps in it (`sim.world.Samples`); otherwise, and always where
+    `samples` is None, `physics.data` is the sample."""
 
     physics: Any
     samples: Any = None

@@ -78,8 +78,9 @@ def _status_text(state: tuple[tuple[int, int, int], ...], owners: dict, decision
 class RecordingObserver:
     """Writes the episode's .rrd: body poses at `tick_hz`, events, beliefs, the structure.
 
-    Each completed turn is checkpointed to the file without waiting for it, one checkpoint in
-    flight at a time: a killed run keeps every completed turn but possibly the last.
+    Each completed turn but the last is checkpointed to the file without waiting for it, one
+    checkpoint in flight at a time (the last turn's go with the close, which follows at
+    once): a killed run keeps every completed turn but possibly the last.
     """
 
     def __init__(self, path: str | Path, frames: Callable[[], np.ndarray | None] | None = None,

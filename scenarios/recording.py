@@ -175,8 +175,8 @@ class Recorder:
             self._time = float(samples.times[-1])
 
     def flush(self) -> None:
-        """Send the buffered poses of the moving bodies to the writer (one ``send_columns``
-        per body that moved, there)."""
+        """Send the buffered samples to the writer (which works out the poses and makes one
+        ``send_columns`` per body that moved)."""
         rows = self._buffered
         if rows == 0:
             return

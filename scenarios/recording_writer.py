@@ -150,6 +150,7 @@ class Session:
         _KINEMATICS[self._digest] = self.kinematics
         self._nq = len(model.qpos0)
         self._nmocap = int(np.max(model.body_mocapid, initial=-1)) + 1
+        self.sample_width = self._nq + 7 * self._nmocap  # qpos, mocap positions, quaternions
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
         self._pose_descriptors: tuple[Any, Any] | None = None
@@ -223,9 +224,13 @@ class Session:
         quaternions): the bodies' poses worked out here (`scenarios.kinematics`), then
         written as by `poses`."""
         nq, nmocap = self._nq, self._nmocap
+        if rows.ndim != 2 or rows.shape[1] != self.sample_width:
+            raise ValueError(f"samples of this scene are rows of {self.sample_width} numbers "
+                             f"(qpos, mocap poses), got an array of shape {rows.shape}")
+        quat_at = nq + 3 * nmocap
         pos, quat = self.kinematics.body_poses(
-            rows[:, :nq], rows[:, nq : nq + 3 * nmocap].reshape(len(rows), nmocap, 3),
-            rows[:, nq + 3 * nmocap :].reshape(len(rows), nmocap, 4))
+            rows[:, :nq], rows[:, nq:quat_at].reshape(len(rows), nmocap, 3),
+            rows[:, quat_at : quat_at + 4 * nmocap].reshape(len(rows), nmocap, 4))
         self.poses(pos, quat, times)
 
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:

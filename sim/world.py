@@ -70,7 +70,8 @@ class _Listener:
 _FULL_STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _OPEN_LOOP_INPUTS = int(
     mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_EQ_ACTIVE
-    | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+    | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+    | mujoco.mjtState.mjSTATE_USERDATA)
 """The inputs an open-loop run sets at every step: all of them, since `mujoco.rollout` puts
 those it is not given back to the model's defaults (the hand's welds would drop, its mocap
 body jump home). Applied forces are added where some are set."""
@@ -351,15 +352,15 @@ class World:
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by n timesteps, calling listeners at their steps (or, if
-        they all take `Samples`, after the n steps: an open-loop run of the inputs as they
-        are, see `move_mocap`)."""
+        they all take `Samples`, after each chunk of the n steps: an open-loop run of the
+        inputs as they are, see `move_mocap`)."""
         if self.steps + n < self._next_due:  # no listener due: one call, no bookkeeping
             mujoco.mj_step(self.model, self.data, nstep=n)
             self.steps += n
             return
-        inputs = self._open_loop_inputs(n) if n > 1 else None
-        if inputs is not None:
-            self._run_open_loop(inputs)
+        opened = self._open_loop_inputs(n) if n > 1 else None
+        if opened is not None:
+            self._run_open_loop(*opened)
             return
         while n > 0:
             block = int(min(self._next_due - self.steps, n))
@@ -379,10 +380,11 @@ class World:
             return
         if steps_per_row != 1:
             rows = np.repeat(rows, steps_per_row, axis=0)
-        inputs = self._open_loop_inputs(len(rows))
-        if inputs is not None:
+        opened = self._open_loop_inputs(len(rows))
+        if opened is not None:
+            inputs, spec = opened
             inputs[:, ids] = rows  # the controls lead every input row (mjtState's order)
-            self._run_open_loop(inputs)
+            self._run_open_loop(inputs, spec)
             return
         contiguous = len(ids) > 0 and bool(np.all(np.diff(ids) == 1))
         index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids  # a slice is cheaper
@@ -406,12 +408,13 @@ class World:
         positions, quats = np.asarray(positions, dtype=float), np.asarray(quats, dtype=float)
         if len(positions) == 0:
             return
-        inputs = self._open_loop_inputs(len(positions))
-        if inputs is not None:
-            pos_at, quat_at = self._mocap_columns()
+        opened = self._open_loop_inputs(len(positions))
+        if opened is not None:
+            inputs, spec = opened
+            pos_at, quat_at = self._mocap_columns(spec)
             inputs[:, pos_at + 3 * mocap : pos_at + 3 * mocap + 3] = positions
             inputs[:, quat_at + 4 * mocap : quat_at + 4 * mocap + 4] = quats
-            self._run_open_loop(inputs)
+            self._run_open_loop(inputs, spec)
             return
         mocap_pos, mocap_quat = self.data.mocap_pos, self.data.mocap_quat
         for pos, quat in zip(positions, quats, strict=True):
@@ -469,71 +472,100 @@ class World:
                 joint = self.model.actuator_trnid[act, 0]
                 self.data.ctrl[act] = self.data.qpos[self.model.jnt_qposadr[joint]]
 
-    def _open_loop_inputs(self, steps: int) -> np.ndarray | None:
+    def _open_loop_inputs(self, steps: int) -> tuple[np.ndarray, int] | None:
         """The inputs of `steps` open-loop steps as they are now, one row a step, for the
-        caller to change (`_run_open_loop`'s layout); None if a listener without
+        caller to change, and their `mjtState` spec; None if a listener without
         `on_samples` is due in them (the run then goes step by step)."""
         if self.steps + steps >= self._next_due and any(
                 item.on_samples is None for item in self._listeners):
             return None
-        spec = self._input_spec()
-        row = np.empty(mujoco.mj_stateSize(self.model, spec))
-        mujoco.mj_getState(self.model, self.data, row, spec)
-        return np.tile(row, (steps, 1))
-
-    def _input_spec(self) -> int:
         data = self.data
         applied = bool(data.qfrc_applied.any() or data.xfrc_applied.any())
-        return _OPEN_LOOP_INPUTS | (_APPLIED if applied else 0)
+        spec = _OPEN_LOOP_INPUTS | (_APPLIED if applied else 0)
+        row = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, data, row, spec)
+        return np.tile(row, (steps, 1)), spec
 
-    def _mocap_columns(self) -> tuple[int, int]:
-        """Where the mocap positions and quaternions start in an input row."""
-        spec, model = self._input_spec(), self.model
+    def _mocap_columns(self, spec: int) -> tuple[int, int]:
+        """Where the mocap positions and quaternions start in an input row of `spec`."""
+        model = self.model
         pos_bit = int(mujoco.mjtState.mjSTATE_MOCAP_POS)
         quat_bit = int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
         return (mujoco.mj_stateSize(model, spec & (pos_bit - 1)),
                 mujoco.mj_stateSize(model, spec & (quat_bit - 1)))
 
-    def _run_open_loop(self, inputs: np.ndarray) -> None:
+    def _run_open_loop(self, inputs: np.ndarray, spec: int) -> None:
         """Step once per row of `inputs` inside MuJoCo. Where listeners are due in the run, it
         goes in chunks of `OPEN_LOOP_CHUNK` steps, each recording its states, and hands
-        those listeners their samples after each chunk."""
+        those listeners their samples after each chunk. Listeners added during the run
+        take part from the next one."""
         count = len(inputs)
-        spec = self._input_spec()
         inputs = np.ascontiguousarray(inputs)
         if self.steps + count < self._next_due:
-            self._roll(inputs, spec, None)
+            taken = self._roll(inputs, spec, None)
+            if taken < count:
+                self._step_through(inputs[taken:], spec)
             return
         done = 0
         while done < count:
             part = inputs[done : done + OPEN_LOOP_CHUNK]
             states = self._states[:, : len(part)]
             start = self.steps
-            self._roll(part, spec, states)
-            done += len(part)
-            if self.steps < self._next_due:
-                continue
-            self._schedule()
-            self._hand_samples(start, states[0], part)
+            taken = self._roll(part, spec, states)
+            done += taken
+            if self.steps >= self._next_due:
+                self._schedule()
+                self._hand_samples(start, states[0, :taken], part[:taken], spec)
+            if taken < len(part):
+                self._step_through(inputs[done:], spec)
+                return
 
-    def _roll(self, inputs: np.ndarray, spec: int, states: np.ndarray | None) -> None:
-        """One `mujoco.rollout` of `inputs` from the world's state; its states into `states`
-        (1, len(inputs), nstate) if given."""
+    def _roll(self, inputs: np.ndarray, spec: int, states: np.ndarray | None) -> int:
+        """One `mujoco.rollout` of `inputs` from the world's state, its states into `states`
+        (1, len(inputs), nstate) if given; returns the steps it took.
+
+        Rollout clears MuJoCo's warning counters at its start and stops after a step that
+        raised a warning (the states after it are copies): the counters are added back to
+        those before, and the steps taken counted from the simulated time."""
         model, data = self.model, self.data
+        before = [int(warning.number) for warning in data.warning]
+        time0 = float(data.time)
         mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
         self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
-        self._rollout.rollout([model], [data], self._state0[None], inputs[None], control_spec=spec,
-                         skip_checks=True, nstep=len(inputs),
-                         initial_warmstart=self._warm0[None], state=states)
-        self.steps += len(inputs)
+        self._rollout.rollout([model], [data], self._state0[None], inputs[None],
+                              control_spec=spec, skip_checks=True, nstep=len(inputs),
+                              initial_warmstart=self._warm0[None], state=states)
+        taken = len(inputs)
+        raised = [int(warning.number) for warning in data.warning]
+        if any(raised):
+            taken = round((float(data.time) - time0) / float(model.opt.timestep))
+        if any(before):
+            for warning, count, new in zip(data.warning, before, raised, strict=True):
+                warning.number = count + new
+        self.steps += taken
+        return taken
 
-    def _hand_samples(self, start: int, states: np.ndarray, inputs: np.ndarray) -> None:
-        """Give each listener that takes samples the states of its steps after `start`."""
+    def _step_through(self, inputs: np.ndarray, spec: int) -> None:
+        """The rest of an open-loop run that rollout stopped, one step at a time, with the
+        listeners called at their steps (as the step loop calls them)."""
+        model, data = self.model, self.data
+        for row in inputs:
+            mujoco.mj_setState(model, data, row, spec)
+            mujoco.mj_step(model, data)
+            self.steps += 1
+            if self.steps >= self._next_due:
+                self._call_listeners()
+
+    def _hand_samples(self, start: int, states: np.ndarray, inputs: np.ndarray,
+                      spec: int) -> None:
+        """Give each listener that takes samples the states of its steps in the chunk that
+        began after step `start` (`states` and `inputs` row by row)."""
         model = self.model
-        pos_at, quat_at = self._mocap_columns()
+        pos_at, quat_at = self._mocap_columns(spec)
         nq, nmocap = model.nq, model.nmocap
+        end = start + len(states)
         for item in list(self._listeners):
-            steps = np.arange(start + item.every - start % item.every, self.steps + 1, item.every)
+            steps = np.arange(start + item.every - start % item.every, end + 1, item.every)
             if steps.size == 0 or item.on_samples is None:
                 continue
             rows = steps - start - 1

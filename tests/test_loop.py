@@ -199,9 +199,9 @@ class _Sampler:
 
 @pytest.mark.slow
 def test_ticks_come_in_batches_only_where_every_ticked_observer_takes_them() -> None:
-    """The arm's paths and the hand's segments hand their samples over in one tick each, at
-    the same times as one tick a sample; an observer that takes no batches beside one that
-    does gets single ticks, and so does its neighbour."""
+    """The arm's paths and the hand's segments hand their samples over in a tick per chunk,
+    at the same times as one tick a sample; an observer that takes no batches beside one
+    that does gets single ticks, and so does its neighbour."""
     from scenarios.worlds.physical import PhysicalWorld
 
     def ticks(*observers: _Sampler) -> None:

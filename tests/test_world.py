@@ -322,3 +322,38 @@ def test_a_long_run_hands_its_samples_over_chunk_by_chunk() -> None:
     for samples in got:
         for step, row in zip(samples.steps, samples.qpos, strict=True):
             np.testing.assert_array_equal(row, qpos[int(step)])
+
+
+@pytest.mark.parametrize("sampled", [False, True])
+def test_a_warning_inside_an_open_loop_run_is_counted_and_the_run_completes(
+        sampled: bool) -> None:
+    """Rollout stops after a step that raises a MuJoCo warning and clears the counters: the
+    world finishes the run step by step and keeps every count, so a bad control in the
+    middle of a path leaves the same state, step count, warnings and samples as the step
+    loop, and a later clean run does not wipe the count."""
+    import mujoco
+
+    def run(open_loop: bool) -> tuple[World, list[int]]:
+        world = World.load()
+        seen: list[int] = []
+        if sampled:
+            world.add_listener(lambda w: seen.append(w.steps), every=20,
+                               on_samples=(lambda w, s: seen.extend(s.steps.tolist()))
+                               if open_loop else None)
+        rows = np.full((600, 1), float(world.data.ctrl[0]))
+        rows[100] = np.nan
+        world.drive(np.array([0]), rows)
+        world.drive(np.array([0]), rows[:50].copy() * 0 + world.data.ctrl[0])
+        return world, seen
+
+    mujoco.set_mju_user_warning(lambda message: None)  # MuJoCo prints the bad control
+    try:
+        (a, seen_a), (b, seen_b) = run(True), run(False)
+    finally:
+        mujoco.set_mju_user_warning(None)
+    assert a.steps == b.steps == 650
+    assert round(a.time / a.timestep) == 650
+    bad = int(mujoco.mjtWarning.mjWARN_BADCTRL)
+    assert a.data.warning[bad].number == b.data.warning[bad].number == 1
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+    assert seen_a == seen_b == (list(range(20, 651, 20)) if sampled else [])

@@ -14,9 +14,9 @@ from typing import Any, Protocol
 from ppbr.blocks import Action, Canonical, Cell
 
 TickFn = Callable[[Any], None]
-SamplesFn = Callable[[Any, Any], None]
-"""Called with the physics and the `sim.world.Samples` of an open-loop run."""
 """Called with the physics (a `sim.world.World`) at the observers' sampling rate."""
+SamplesFn = Callable[[Any, Any], None]
+"""Called with the physics and the `sim.world.Samples` of a chunk of an open-loop run."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ class TurnWorld(Protocol):
     def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None,
               on_samples: SamplesFn | None = None) -> WorldInfo:
         """Set up an episode from a start state; call `on_tick` at `tick_hz` (physics only),
-        and `on_samples` at the end of each open-loop run, if given, with the samples of
+        and `on_samples`, if given, after each chunk of an open-loop run with the samples of
         the `tick_hz` steps in it (see `sim.world.World.add_listener`)."""
         ...
 
