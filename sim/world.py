@@ -528,7 +528,8 @@ class World:
         raised a warning (the states after it are copies): the counters are added back to
         those before, and the steps taken counted from the simulated time."""
         model, data = self.model, self.data
-        before = [int(warning.number) for warning in data.warning]
+        counts = data.warning.number  # a view of the counters (each `data.warning[i]` ~16 us)
+        before = counts.copy()
         time0 = float(data.time)
         mujoco.mj_getState(model, data, self._state0, _FULL_STATE)
         self._warm0[:] = data.qacc_warmstart  # rollout starts from it, as the next step would
@@ -536,12 +537,9 @@ class World:
                               control_spec=spec, skip_checks=True, nstep=len(inputs),
                               initial_warmstart=self._warm0[None], state=states)
         taken = len(inputs)
-        raised = [int(warning.number) for warning in data.warning]
-        if any(raised):
+        if counts.any():
             taken = round((float(data.time) - time0) / float(model.opt.timestep))
-        if any(before):
-            for warning, count, new in zip(data.warning, before, raised, strict=True):
-                warning.number = count + new
+        counts += before
         self.steps += taken
         return taken
 
