@@ -358,9 +358,8 @@ class World:
             mujoco.mj_step(self.model, self.data, nstep=n)
             self.steps += n
             return
-        opened = self._open_loop_inputs(n) if n > 1 else None
-        if opened is not None:
-            self._run_open_loop(*opened)
+        if n > 1 and not self._plain_listener_due(n):
+            self._run_open_loop(*self._open_loop_inputs(n))
             return
         while n > 0:
             block = int(min(self._next_due - self.steps, n))
@@ -380,21 +379,9 @@ class World:
             return
         if steps_per_row != 1:
             rows = np.repeat(rows, steps_per_row, axis=0)
-        opened = self._open_loop_inputs(len(rows))
-        if opened is not None:
-            inputs, spec = opened
-            inputs[:, ids] = rows  # the controls lead every input row (mjtState's order)
-            self._run_open_loop(inputs, spec)
-            return
-        contiguous = len(ids) > 0 and bool(np.all(np.diff(ids) == 1))
-        index = slice(int(ids[0]), int(ids[-1]) + 1) if contiguous else ids  # a slice is cheaper
-        ctrl, model, data, step = self.data.ctrl, self.model, self.data, mujoco.mj_step
-        for row in rows:
-            ctrl[index] = row
-            step(model, data)  # `step(1)`, inlined: ~10k calls
-            self.steps += 1
-            if self.steps >= self._next_due:
-                self._call_listeners()
+        inputs, spec = self._open_loop_inputs(len(rows))
+        inputs[:, ids] = rows  # the controls lead every input row (mjtState's order)
+        self._run_open_loop(inputs, spec)
 
     def move_mocap(self, mocap: int, positions: np.ndarray, quats: np.ndarray) -> None:
         """One physics step per pose of mocap body number `mocap`: positions (k, 3) and
@@ -408,19 +395,11 @@ class World:
         positions, quats = np.asarray(positions, dtype=float), np.asarray(quats, dtype=float)
         if len(positions) == 0:
             return
-        opened = self._open_loop_inputs(len(positions))
-        if opened is not None:
-            inputs, spec = opened
-            pos_at, quat_at = self._mocap_columns(spec)
-            inputs[:, pos_at + 3 * mocap : pos_at + 3 * mocap + 3] = positions
-            inputs[:, quat_at + 4 * mocap : quat_at + 4 * mocap + 4] = quats
-            self._run_open_loop(inputs, spec)
-            return
-        mocap_pos, mocap_quat = self.data.mocap_pos, self.data.mocap_quat
-        for pos, quat in zip(positions, quats, strict=True):
-            mocap_pos[mocap] = pos
-            mocap_quat[mocap] = quat
-            self.step()
+        inputs, spec = self._open_loop_inputs(len(positions))
+        pos_at, quat_at = self._mocap_columns(spec)
+        inputs[:, pos_at + 3 * mocap : pos_at + 3 * mocap + 3] = positions
+        inputs[:, quat_at + 4 * mocap : quat_at + 4 * mocap + 4] = quats
+        self._run_open_loop(inputs, spec)
 
     def settle(
         self,
@@ -472,13 +451,14 @@ class World:
                 joint = self.model.actuator_trnid[act, 0]
                 self.data.ctrl[act] = self.data.qpos[self.model.jnt_qposadr[joint]]
 
-    def _open_loop_inputs(self, steps: int) -> tuple[np.ndarray, int] | None:
+    def _plain_listener_due(self, steps: int) -> bool:
+        """Whether a listener without `on_samples` is due in the next `steps` steps."""
+        return self.steps + steps >= self._next_due and any(
+            item.on_samples is None for item in self._listeners)
+
+    def _open_loop_inputs(self, steps: int) -> tuple[np.ndarray, int]:
         """The inputs of `steps` open-loop steps as they are now, one row a step, for the
-        caller to change, and their `mjtState` spec; None if a listener without
-        `on_samples` is due in them (the run then goes step by step)."""
-        if self.steps + steps >= self._next_due and any(
-                item.on_samples is None for item in self._listeners):
-            return None
+        caller to change, and their `mjtState` spec."""
         data = self.data
         applied = bool(data.qfrc_applied.any() or data.xfrc_applied.any())
         spec = _OPEN_LOOP_INPUTS | (_APPLIED if applied else 0)
@@ -497,9 +477,12 @@ class World:
     def _run_open_loop(self, inputs: np.ndarray, spec: int) -> None:
         """Step once per row of `inputs` inside MuJoCo. Where listeners are due in the run, it
         goes in chunks of `OPEN_LOOP_CHUNK` steps, each recording its states, and hands
-        those listeners their samples after each chunk. Listeners added during the run
-        take part from the next one."""
+        those listeners their samples after each chunk; where one of them takes no samples,
+        step by step instead. Listeners added during the run take part from the next one."""
         count = len(inputs)
+        if self._plain_listener_due(count):
+            self._step_through(inputs, spec)
+            return
         inputs = np.ascontiguousarray(inputs)
         if self.steps + count < self._next_due:
             taken = self._roll(inputs, spec, None)
@@ -544,8 +527,8 @@ class World:
         return taken
 
     def _step_through(self, inputs: np.ndarray, spec: int) -> None:
-        """The rest of an open-loop run that rollout stopped, one step at a time, with the
-        listeners called at their steps (as the step loop calls them)."""
+        """Open-loop steps one at a time, the listeners called at their steps (a run with a
+        listener that takes no samples, or the rest of one that rollout stopped)."""
         model, data = self.model, self.data
         for row in inputs:
             mujoco.mj_setState(model, data, row, spec)
