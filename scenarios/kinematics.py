@@ -35,6 +35,12 @@ KINEMATIC_ARRAYS = (
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
+def sample_width(nq: int, nmocap: int) -> int:
+    """The numbers in a pose sample: qpos, then the mocap positions and quaternions (the
+    layout of `mj_getState` with QPOS | MOCAP_POS | MOCAP_QUAT)."""
+    return nq + 7 * nmocap
+
+
 def right_product(b: np.ndarray) -> np.ndarray:
     """The 4x4 matrix M with q @ M = q b (Hamilton product) for (w, x, y, z) row vectors."""
     w, x, y, z = b
@@ -114,6 +120,8 @@ class Kinematics:
 
     def __init__(self, model: Any) -> None:
         self.nbody = int(model.nbody)
+        self.nq = len(model.qpos0)
+        self.nmocap = int(np.max(model.body_mocapid, initial=-1)) + 1
         bodies, free = [], []
         for b in range(1, self.nbody):
             start, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
@@ -168,6 +176,18 @@ class Kinematics:
             pos[:, body.index] = p
             quat[:, body.index] = normalized(q)
         return pos, quat
+
+
+    def sample_poses(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`body_poses` of pose samples, rows of `sample_width` numbers."""
+        nq, nmocap = self.nq, self.nmocap
+        width = sample_width(nq, nmocap)
+        if rows.ndim != 2 or rows.shape[1] != width:
+            raise ValueError(f"samples of this scene are rows of {width} numbers "
+                             f"(qpos, mocap poses), got an array of shape {rows.shape}")
+        quat_at = nq + 3 * nmocap
+        return self.body_poses(rows[:, :nq], rows[:, nq:quat_at].reshape(len(rows), nmocap, 3),
+                               rows[:, quat_at:].reshape(len(rows), nmocap, 4))
 
 
 def _move(joint: _Joint, p: np.ndarray, q: np.ndarray, qpos: np.ndarray

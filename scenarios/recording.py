@@ -28,6 +28,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from scenarios.kinematics import sample_width
 from scenarios.pose_arena import PoseSlot
 from scenarios.recording_scene import (
     BELIEF,
@@ -104,7 +105,7 @@ class Recorder:
         # batches go down the pipe.
         self._model = model
         self._nq, self._nmocap = int(model.nq), int(model.nmocap)
-        width = self._nq + 7 * self._nmocap
+        width = sample_width(self._nq, self._nmocap)
         self._own = (np.empty(flush_every), np.empty((flush_every, width)))
         self._slots = self._writer.pose_slots(flush_every, width)
         self._filling: PoseSlot | None = None  # the slot the samples go to (None: our own)
@@ -185,8 +186,7 @@ class Recorder:
         if self._filling is not None:  # the writer reads the slot where it lies
             self._send(("poses", self._sid, self._filling.send(rows)))
         else:
-            # every body: contiguous slices go to the writer straight from these buffers (a
-            # gather of the moving bodies was a copy more, ~50 us a batch); it picks them
+            # the rows go to the writer straight from these buffers
             self._send(("poses", self._sid, self._rows_of[:rows], self._times[:rows]))
         self._fill_next()
 

@@ -117,6 +117,15 @@ _KINEMATICS: dict[bytes, Kinematics] = {}
 """This writer's kinematic trees by scene (building one cost ~5 ms of CPU a recording)."""
 
 
+def _kept(cache: dict[Any, Any], key: Any, make: Callable[[], Any]) -> Any:
+    """`cache[key]`, made first if missing; the cache keeps the `STATIC_SCENES_KEPT` latest."""
+    if key not in cache:
+        if len(cache) >= STATIC_SCENES_KEPT:
+            cache.pop(next(iter(cache)))  # the oldest
+        cache[key] = make()
+    return cache[key]
+
+
 def _static_chunk(entity: str, *archetypes: Any) -> Any:
     """One static row of `archetypes` on `entity`, as a chunk that any stream can be sent."""
     import rerun as rr
@@ -144,13 +153,7 @@ class Session:
         self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
         scene = model if isinstance(model, SceneModel) else SceneModel.of(model)
         self._digest = scene.digest()
-        self.kinematics = _KINEMATICS.get(self._digest) or Kinematics(model)
-        if len(_KINEMATICS) >= STATIC_SCENES_KEPT and self._digest not in _KINEMATICS:
-            _KINEMATICS.pop(next(iter(_KINEMATICS)))  # the oldest
-        _KINEMATICS[self._digest] = self.kinematics
-        self._nq = len(model.qpos0)
-        self._nmocap = int(np.max(model.body_mocapid, initial=-1)) + 1
-        self.sample_width = self._nq + 7 * self._nmocap  # qpos, mocap positions, quaternions
+        self.kinematics = _kept(_KINEMATICS, self._digest, lambda: Kinematics(model))
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
         self._pose_descriptors: tuple[Any, Any] | None = None
@@ -165,12 +168,7 @@ class Session:
 
     def _log_static_scene(self) -> None:
         key = (self._digest, self.goals, self.true_goal)
-        chunks = _STATIC_CHUNKS.get(key)
-        if chunks is None:
-            chunks = self._static_chunks()
-            if len(_STATIC_CHUNKS) >= STATIC_SCENES_KEPT:
-                _STATIC_CHUNKS.pop(next(iter(_STATIC_CHUNKS)))  # the oldest
-            _STATIC_CHUNKS[key] = chunks
+        chunks = _kept(_STATIC_CHUNKS, key, self._static_chunks)
         self.rr.send_chunks(chunks, recording=self.rec)
 
     def _static_chunks(self) -> list[Any]:
@@ -223,14 +221,7 @@ class Session:
         """A batch of physics samples (`Recorder` rows: qpos, mocap positions, mocap
         quaternions): the bodies' poses worked out here (`scenarios.kinematics`), then
         written as by `poses`."""
-        nq, nmocap = self._nq, self._nmocap
-        if rows.ndim != 2 or rows.shape[1] != self.sample_width:
-            raise ValueError(f"samples of this scene are rows of {self.sample_width} numbers "
-                             f"(qpos, mocap poses), got an array of shape {rows.shape}")
-        quat_at = nq + 3 * nmocap
-        pos, quat = self.kinematics.body_poses(
-            rows[:, :nq], rows[:, nq:quat_at].reshape(len(rows), nmocap, 3),
-            rows[:, quat_at : quat_at + 4 * nmocap].reshape(len(rows), nmocap, 4))
+        pos, quat = self.kinematics.sample_poses(rows)
         self.poses(pos, quat, times)
 
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
