@@ -325,21 +325,29 @@ def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
     of = {kind: [s for s in shapes if s.kind == kind]
           for kind in ("box", "ellipsoid", "capsule", "mesh")}
 
-    def quats(group: list[GeomShape]) -> list[tuple[float, ...]]:
-        return [xyzw(s.quat_wxyz) for s in group]
+    def quats(group: list[GeomShape]) -> list[tuple[float, ...]] | None:
+        """None where every geom is unrotated in its body: Rerun's default. Each component an
+        entity holds costs the file's footer ~0.5 KB and its close ~11 us, whatever its size
+        (the footer indexes every entity's components): dropping the cubes' identity
+        quaternions and zero centres took 30 of the scene's 175 static components."""
+        quats = [xyzw(s.quat_wxyz) for s in group]
+        return None if all(q == (0.0, 0.0, 0.0, 1.0) for q in quats) else quats
+
+    def centers(group: list[GeomShape]) -> list[Any] | None:
+        """None where every geom sits at its body's origin (Rerun's default)."""
+        points = [_in_body(s, [s.center])[0] for s in group]
+        return None if not np.any(points) else points
 
     def colors(group: list[GeomShape]) -> list[tuple[int, ...]]:
         return [s.color for s in group]
 
     if of["box"]:
         out.append(rr.Boxes3D(
-            half_sizes=[s.size for s in of["box"]],
-            centers=[_in_body(s, [s.center])[0] for s in of["box"]],
+            half_sizes=[s.size for s in of["box"]], centers=centers(of["box"]),
             quaternions=quats(of["box"]), colors=colors(of["box"]), fill_mode="solid"))
     if of["ellipsoid"]:
         out.append(rr.Ellipsoids3D(
-            half_sizes=[s.size for s in of["ellipsoid"]],
-            centers=[_in_body(s, [s.center])[0] for s in of["ellipsoid"]],
+            half_sizes=[s.size for s in of["ellipsoid"]], centers=centers(of["ellipsoid"]),
             quaternions=quats(of["ellipsoid"]), colors=colors(of["ellipsoid"]),
             fill_mode="solid"))
     if of["capsule"]:

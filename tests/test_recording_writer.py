@@ -491,3 +491,32 @@ def test_a_body_s_geoms_are_posed_in_its_frame_as_mujoco_places_them() -> None:
         assert np.hypot(local[:, 0], local[:, 1]).max() == pytest.approx(size[0], abs=1e-6)
         np.testing.assert_allclose(np.abs(local[:, 2]).max(), size[1], atol=1e-6)  # float32
     assert mesh.albedo_factor is None and len(_pylist(mesh.vertex_colors)) == 100
+
+
+DEFAULT_POSED = """
+<mujoco>
+  <worldbody>
+    <body name="plain" pos="0.1 0 0.1"><freejoint/>
+      <geom type="box" size="0.02 0.02 0.02"/>
+    </body>
+    <body name="mixed" pos="0.3 0 0.1"><freejoint/>
+      <geom type="box" size="0.02 0.02 0.02"/>
+      <geom type="box" size="0.01 0.01 0.01" pos="0 0 0.03" euler="0 0 0.5"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_geoms_at_their_body_s_origin_and_unrotated_leave_the_defaults_out() -> None:
+    """A body whose boxes all sit at its origin, unrotated, logs neither centres nor
+    quaternions (Rerun's defaults, and two fewer components in the file's footer); where one
+    of its boxes is moved or turned, every box has both."""
+    from scenarios.recording_scene import body_shapes
+
+    model = mujoco.MjModel.from_xml_string(DEFAULT_POSED)
+    boxes = {s.entity: s.archetypes[0] for s in body_shapes(model)}
+    plain, mixed = boxes["world/bodies/plain"], boxes["world/bodies/mixed"]
+    assert plain.centers is None and plain.quaternions is None
+    np.testing.assert_allclose(_pylist(mixed.centers), [[0, 0, 0], [0, 0, 0.03]], atol=1e-12)
+    assert len(_pylist(mixed.quaternions)) == 2
