@@ -325,7 +325,7 @@ def _archetypes(shapes: Sequence[GeomShape]) -> list[Any]:
     of = {kind: [s for s in shapes if s.kind == kind]
           for kind in ("box", "ellipsoid", "capsule", "mesh")}
 
-    def quats(group: list[GeomShape]) -> list[tuple[float, ...]] | None:
+    def quats(group: list[GeomShape]) -> list[tuple[float, float, float, float]] | None:
         """None where every geom is unrotated in its body: Rerun's default. Each component an
         entity holds costs the file's footer ~0.5 KB and its close ~11 us, whatever its size
         (the footer indexes every entity's components): dropping the cubes' identity
