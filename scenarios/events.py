@@ -34,11 +34,12 @@ class EpisodeStarted:
 class PhysicsTick:
     """The physics advanced; `physics` is the `sim.world.World` (read model, data, time).
 
-    Where every observer that asks for ticks `takes_samples`, an open-loop run of the physics
-    (the arm along a path, the hand along a segment, a wait) ticks once per chunk of
-    `sim.world.OPEN_LOOP_CHUNK` steps that holds a sample, with `samples` holding the states
-    at the observers' steps in it (`sim.world.Samples`); otherwise, and always where
-    `samples` is None, `physics.data` is the sample."""
+    Where every observer that asks for ticks `takes_samples`, open-loop runs of the physics
+    (the arm along a path, the hand along a segment, a wait) tick in batches, with `samples`
+    holding the states at the observers' steps in them (`sim.world.Samples`): once the world
+    holds `sim.world.HELD_SAMPLES` of them, and at the end of each placement, before the
+    loop's next event; otherwise, and always where `samples` is None,
+    `physics.data` is the sample."""
 
     physics: Any
     samples: Any = None

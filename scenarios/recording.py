@@ -14,8 +14,9 @@ process only copies the state the poses follow from (qpos and the mocap poses; t
 works out the poses) and sends plain data, its logs together with the next pose batch,
 checkpoint or close. Crash safety: `checkpoint` (called at each completed turn) has
 everything logged written to the file, one checkpoint in flight at a time; a killed
-episode's writer still closes the file with all it was sent (all but the last pose batch's
-worth of samples and logs, 4 s of simulated time at most).
+episode's writer still closes the file with all it was sent: all but the samples the world
+still held (`sim.world.HELD_SAMPLES`) and the recorder's last batch, and the logs waiting with
+them, 8 s of simulated time at most.
 """
 
 from __future__ import annotations

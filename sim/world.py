@@ -40,9 +40,10 @@ TickListener = Callable[["World"], None]
 
 @dataclass(frozen=True)
 class Samples:
-    """A listener's steps inside (a chunk of) an open-loop run (`World.drive`, `move_mocap`,
-    `step(n)`): row i is the state after step `steps[i]`. Body poses are not in it: they
-    follow from `qpos` and the mocap poses (forward kinematics), for whoever needs them."""
+    """A listener's steps in open-loop runs (`World.drive`, `move_mocap`, `step(n)`), in
+    order, as the world held them for it (`World.add_listener`): row i is the state after
+    step `steps[i]`. Body poses are not in it: they follow from `qpos` and the mocap poses
+    (forward kinematics), for whoever needs them. The arrays are the listener's to keep."""
 
     steps: np.ndarray
     """(n,) physics step counts since the reset."""
@@ -57,7 +58,19 @@ class Samples:
 
 
 SamplesListener = Callable[["World", Samples], None]
-"""Called after each chunk of an open-loop run with the states of the listener's steps in it."""
+"""Called with the states of the listener's steps in open-loop runs, a batch at a time."""
+
+
+class _HeldSamples:
+    """A listener's samples the world holds until it hands them over, `capacity` rows: the
+    step counts, the time and qpos (a state row's head), the mocap positions and quaternions
+    (an input row's, side by side in mjtState's order)."""
+
+    def __init__(self, capacity: int, nq: int, nmocap: int) -> None:
+        self.count = 0
+        self.steps = np.empty(capacity, dtype=np.int64)
+        self.state = np.empty((capacity, 1 + nq))
+        self.mocap = np.empty((capacity, 7 * nmocap))
 
 
 @dataclass
@@ -65,6 +78,7 @@ class _Listener:
     fn: TickListener
     every: int
     on_samples: SamplesListener | None = None
+    held: _HeldSamples | None = None  # with on_samples: its samples not handed over yet
 
 
 _FULL_STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -79,6 +93,12 @@ _APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XF
 OPEN_LOOP_CHUNK = 240
 """Steps per rollout call of an open-loop run that listeners sample (240 steps of 3 ms: 0.72 s
 simulated, 40 samples at 60 Hz)."""
+HELD_SAMPLES = OPEN_LOOP_CHUNK
+"""Samples the world holds for a listener before it hands them over (`World.add_listener`):
+one chunk's at every step at most, 4 s of simulated time at 60 Hz. Python finds the caches
+cold after each return from MuJoCo, so the work done there costs many times its warm cost:
+a chunk's hand-over (its `Samples`, the listener's call) took 137 us after a 240-step
+rollout, 16 us after none; copying the chunk's rows into the held arrays costs ~30 us."""
 
 
 class World:
@@ -87,8 +107,8 @@ class World:
     Observers (recorders, video) listen to the physics through `add_listener`: the world calls
     them every `every` steps and advances in `mj_step(..., nstep=k)` blocks in between, so an
     observer sampling at 60 Hz costs nothing on the other steps; in open-loop runs (`drive`,
-    `move_mocap`, `step(n)`) a listener that takes `Samples` gets its steps' states in one
-    call per chunk of the run.
+    `move_mocap`, `step(n)`) a listener that takes `Samples` gets its steps' states in
+    batches (`add_listener`).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:
@@ -134,6 +154,8 @@ class World:
         self.steps = 0
         """Physics steps taken since the last reset."""
         self._listeners: list[_Listener] = []
+        self._holding = False  # whether some listener's samples are held (`add_listener`)
+        self._mocap_at: dict[int, tuple[int, int]] = {}  # by input spec: `_mocap_columns`
         self._next_due: float = math.inf  # the step count at which a listener is next due
         self._state0 = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))  # an open loop's start
         self._warm0 = np.empty(model.nv)
@@ -288,6 +310,7 @@ class World:
         With jitter, each block's home x, y move by up to `jitter_m` and its yaw by up to
         `jitter_yaw_deg`, drawn from `seed`; `self.rng` is re-seeded with it either way.
         """
+        self.hand_over()  # the samples before the reset belong to the run before it
         self.rng = np.random.default_rng(seed)
         self.steps = 0
         self.hold_by_friction(False)
@@ -315,19 +338,45 @@ class World:
                      on_samples: SamplesListener | None = None) -> None:
         """Call `fn(world)` after every `every`-th physics step (counted from the reset).
 
-        With `on_samples`, open-loop runs (`drive`, `move_mocap`, `step(n)`) call
-        `on_samples(world, samples)` after each chunk of the run with the states of the
-        listener's steps in it, instead of stepping one step at a time to call `fn` at each
-        (while every listener has `on_samples`)."""
+        With `on_samples`, open-loop runs (`drive`, `move_mocap`, `step(n)`) do not step one
+        step at a time to call `fn` at each (while every listener has `on_samples`): the world
+        keeps the states of the listener's steps and hands them over in order, as
+        `on_samples(world, samples)`, once it holds `HELD_SAMPLES` of them, before it next
+        calls `fn`, when the listener is removed or the world reset, and at `hand_over()`,
+        which whoever reads the world alongside the samples calls first."""
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
-        self._listeners.append(_Listener(fn, int(every), on_samples))
+        held = (None if on_samples is None else
+                _HeldSamples(HELD_SAMPLES, self.model.nq, self.model.nmocap))
+        self._listeners.append(_Listener(fn, int(every), on_samples, held))
         self._schedule()
 
     def remove_listener(self, fn: TickListener) -> None:
-        """Stop calling `fn`."""
+        """Stop calling `fn` (its held samples handed over first)."""
+        for item in self._listeners:
+            if item.fn is fn:
+                self._hand_over(item)
         self._listeners = [item for item in self._listeners if item.fn is not fn]
         self._schedule()
+
+    def hand_over(self) -> None:
+        """Hand every listener the samples the world holds for it (`add_listener`)."""
+        if self._holding:
+            for item in self._listeners:
+                self._hand_over(item)
+            self._holding = False
+
+    def _hand_over(self, item: _Listener) -> None:
+        held = item.held
+        if held is None or held.count == 0 or item.on_samples is None:
+            return
+        n, model = held.count, self.model
+        item.held = _HeldSamples(HELD_SAMPLES, model.nq, model.nmocap)  # theirs to keep
+        nmocap = model.nmocap
+        item.on_samples(self, Samples(
+            steps=held.steps[:n], times=held.state[:n, 0], qpos=held.state[:n, 1:],
+            mocap_pos=held.mocap[:n, : 3 * nmocap].reshape(n, nmocap, 3),
+            mocap_quat=held.mocap[:n, 3 * nmocap :].reshape(n, nmocap, 4)))
 
     def _schedule(self) -> None:
         """The next step count at which some listener is due (inf: none)."""
@@ -339,6 +388,8 @@ class World:
     def _call_listeners(self) -> None:
         """At a step where some listener is due: schedule the next due step, then call those
         due now."""
+        if self._holding:  # samples first: a listener sees its steps in order
+            self.hand_over()
         steps = self.steps
         if len(self._listeners) == 1:  # the usual case, at every sample: no loops
             item = self._listeners[0]  # due now (steps is a multiple of its interval)
@@ -468,11 +519,14 @@ class World:
 
     def _mocap_columns(self, spec: int) -> tuple[int, int]:
         """Where the mocap positions and quaternions start in an input row of `spec`."""
-        model = self.model
-        pos_bit = int(mujoco.mjtState.mjSTATE_MOCAP_POS)
-        quat_bit = int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
-        return (mujoco.mj_stateSize(model, spec & (pos_bit - 1)),
-                mujoco.mj_stateSize(model, spec & (quat_bit - 1)))
+        columns = self._mocap_at.get(spec)
+        if columns is None:
+            model = self.model
+            pos_bit = int(mujoco.mjtState.mjSTATE_MOCAP_POS)
+            quat_bit = int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+            columns = self._mocap_at[spec] = (mujoco.mj_stateSize(model, spec & (pos_bit - 1)),
+                                              mujoco.mj_stateSize(model, spec & (quat_bit - 1)))
+        return columns
 
     def _run_open_loop(self, inputs: np.ndarray, spec: int) -> None:
         """Step once per row of `inputs` inside MuJoCo. Where listeners are due in the run, it
@@ -498,7 +552,7 @@ class World:
             done += taken
             if self.steps >= self._next_due:
                 self._schedule()
-                self._hand_samples(start, states[0, :taken], part[:taken], spec)
+                self._hold_samples(start, states[0, :taken], part[:taken], spec)
             if taken < len(part):
                 self._step_through(inputs[done:], spec)
                 return
@@ -537,24 +591,33 @@ class World:
             if self.steps >= self._next_due:
                 self._call_listeners()
 
-    def _hand_samples(self, start: int, states: np.ndarray, inputs: np.ndarray,
+    def _hold_samples(self, start: int, states: np.ndarray, inputs: np.ndarray,
                       spec: int) -> None:
-        """Give each listener that takes samples the states of its steps in the chunk that
-        began after step `start` (`states` and `inputs` row by row)."""
-        model = self.model
-        pos_at, quat_at = self._mocap_columns(spec)
-        nq, nmocap = model.nq, model.nmocap
-        end = start + len(states)
-        for item in list(self._listeners):
-            steps = np.arange(start + item.every - start % item.every, end + 1, item.every)
-            if steps.size == 0 or item.on_samples is None:
+        """Keep, for each listener that takes samples, the states of its steps in the chunk
+        that began after step `start` (`states` and `inputs` row by row): strided copies into
+        its held arrays, handed over once full. Little Python runs here, where the caches are
+        cold (`HELD_SAMPLES`): three copies a listener (five took ~90 us a chunk)."""
+        pos_at, quat_at = self._mocap_columns(spec)  # quat_at is pos_at + 3 nmocap
+        head, mocap_end = 1 + self.model.nq, quat_at + 4 * self.model.nmocap
+        count = len(states)
+        for item in self._listeners:
+            held = item.held
+            if held is None:
                 continue
-            rows = steps - start - 1
-            picked, given, n = states[rows], inputs[rows], len(rows)
-            item.on_samples(self, Samples(
-                steps=steps, times=picked[:, 0], qpos=picked[:, 1 : 1 + nq],
-                mocap_pos=given[:, pos_at : pos_at + 3 * nmocap].reshape(n, nmocap, 3),
-                mocap_quat=given[:, quat_at : quat_at + 4 * nmocap].reshape(n, nmocap, 4)))
+            first = item.every - 1 - start % item.every  # the row of its first step in it
+            if first >= count:
+                continue
+            n = (count - 1 - first) // item.every + 1
+            if held.count + n > len(held.steps):
+                self._hand_over(item)
+                held = item.held
+                assert held is not None
+            rows, at = slice(first, count, item.every), slice(held.count, held.count + n)
+            held.steps[at] = np.arange(start + first + 1, start + count + 1, item.every)
+            held.state[at] = states[rows, :head]  # the time, then qpos
+            held.mocap[at] = inputs[rows, pos_at:mocap_end]
+            held.count += n
+            self._holding = True
 
 
 _COMPILED: dict[tuple[object, ...], mujoco.MjModel] = {}

@@ -181,17 +181,26 @@ class _Sampler:
         self.takes_samples = takes_samples
         self.batches = self.singles = 0
         self.times: list[float] = []
+        self.heard: list[float] = []  # the physics' time at each sample and each other event
+        self._physics: object = None
 
     def notify(self, event: object) -> None:
-        from scenarios.events import PhysicsTick
+        from scenarios.events import EpisodeStarted, PhysicsTick
 
         if isinstance(event, PhysicsTick):
             if event.samples is not None:
                 self.batches += 1
                 self.times.extend(event.samples.times.tolist())
+                self.heard.extend(event.samples.times.tolist())
             else:
                 self.singles += 1
                 self.times.append(event.physics.time)
+                self.heard.append(event.physics.time)
+            return
+        if isinstance(event, EpisodeStarted):
+            self._physics = event.physics
+        if self._physics is not None:
+            self.heard.append(self._physics.time)  # type: ignore[attr-defined]
 
     def close(self) -> None:
         return None
@@ -199,9 +208,10 @@ class _Sampler:
 
 @pytest.mark.slow
 def test_ticks_come_in_batches_only_where_every_ticked_observer_takes_them() -> None:
-    """The arm's paths and the hand's segments hand their samples over in a tick per chunk,
-    at the same times as one tick a sample; an observer that takes no batches beside one
-    that does gets single ticks, and so does its neighbour."""
+    """The arm's paths and the hand's segments hand their samples over in batches, at the same
+    times as one tick a sample, each batch before the loop's next event (so an observer hears
+    the physics' time run forward); an observer that takes no batches beside one that does
+    gets single ticks, and so does its neighbour."""
     from scenarios.worlds.physical import PhysicalWorld
 
     def ticks(*observers: _Sampler) -> None:
@@ -211,8 +221,31 @@ def test_ticks_come_in_batches_only_where_every_ticked_observer_takes_them() -> 
     batched, single = _Sampler(True), _Sampler(False)
     ticks(batched)
     ticks(single)
-    assert batched.batches > 20 and single.batches == 0
+    assert batched.batches > 8 and single.batches == 0
     assert batched.times == single.times  # the same samples, one tick each or in batches
+    assert batched.heard == sorted(batched.heard)
     both = (_Sampler(True), _Sampler(False))
     ticks(*both)
     assert both[0].batches == both[1].batches == 0
+
+
+@pytest.mark.slow
+def test_the_physical_world_hands_its_samples_over_before_execute_returns() -> None:
+    """After a placement, the observers' samples run up to the physics' present (within one
+    sample's interval), so the loop's next event comes after them; perceiving (step by step)
+    keeps them so."""
+    from scenarios.worlds.physical import PhysicalWorld
+
+    world = PhysicalWorld(seed=0, anchor_xy=(0.55, 0.0), anchor_yaw=0.0)
+    times: list[float] = []
+    info = world.begin((), lambda physics: times.append(physics.time), 60.0,
+                       lambda physics, samples: times.extend(samples.times.tolist()))
+    physics = info.physics
+    assert physics is not None
+    interval = 1.0 / 60.0 + physics.timestep
+    plan = world.plan("human", action_by_label((), "place"), ())
+    world.execute(plan)
+    assert times and physics.time - times[-1] <= interval
+    world.perceive()
+    assert physics.time - times[-1] <= interval
+    assert times == sorted(times)

@@ -261,9 +261,10 @@ def test_open_loop_runs_are_the_step_loop_bit_for_bit() -> None:
 
 
 def test_samples_are_the_states_at_the_listeners_steps() -> None:
-    """A listener that takes samples gets, after each open-loop run, the step counts, times,
-    joint positions and mocap poses of its own steps in it, as the step loop has them; a plain
-    listener beside it makes the run go step by step and both are called at their steps."""
+    """A listener that takes samples gets, once the world hands them over, the step counts,
+    times, joint positions and mocap poses of its own steps in an open-loop run, as the step
+    loop has them; a plain listener beside it makes the run go step by step and both are
+    called at their steps."""
     from planner.arm import ArmIndex
 
     world, reference = World.load(), World.load()
@@ -273,6 +274,8 @@ def test_samples_are_the_states_at_the_listeners_steps() -> None:
     actuators = ArmIndex.of(world.model).actuators
     rows = world.data.ctrl[actuators] + np.linspace(0.0, 0.3, 31)[:, None]
     world.drive(actuators, rows)
+    assert got == []  # held until handed over
+    world.hand_over()
     reference.step(2)
     states = {}
     for row in rows:
@@ -297,31 +300,54 @@ def test_samples_are_the_states_at_the_listeners_steps() -> None:
     assert seen == [35, 42] and got == []
 
 
-def test_a_long_run_hands_its_samples_over_chunk_by_chunk() -> None:
-    """A run longer than OPEN_LOOP_CHUNK records its states chunk by chunk: the samples of
-    all chunks are the listener's steps, across the chunks' ends, with the step loop's
-    states."""
+def test_a_long_run_s_samples_are_held_and_handed_over_in_batches() -> None:
+    """A run longer than OPEN_LOOP_CHUNK records its states chunk by chunk: each listener's
+    samples are its own steps, across the chunks' ends, with the step loop's states, handed
+    over once HELD_SAMPLES are held and the rest at `hand_over`."""
     from planner.arm import ArmIndex
-    from sim.world import OPEN_LOOP_CHUNK
+    from sim.world import HELD_SAMPLES, OPEN_LOOP_CHUNK
 
     world, reference = World.load(), World.load()
-    got: list = []
-    world.add_listener(lambda w: None, every=7, on_samples=lambda w, s: got.append(s))
+    every: dict[int, list] = {7: [], 1: []}
+    for k, got in every.items():
+        world.add_listener(lambda w: None, every=k, on_samples=lambda w, s, got=got: got.append(s))
     actuators = ArmIndex.of(world.model).actuators
     count = 2 * OPEN_LOOP_CHUNK + 45
     rows = world.data.ctrl[actuators] + np.linspace(0.0, 0.4, count)[:, None]
     world.drive(actuators, rows)
+    assert every[7] == [] and [len(s.steps) for s in every[1]] == [HELD_SAMPLES] * 2
+    world.hand_over()
+    assert [len(s.steps) for s in every[1]] == [HELD_SAMPLES] * 2 + [count - 2 * HELD_SAMPLES]
     qpos = {}
     for row in rows:
         reference.data.ctrl[actuators] = row
         reference.step()
         qpos[reference.steps] = reference.data.qpos.copy()
-    assert len(got) == 3
-    steps = np.concatenate([s.steps for s in got])
-    assert steps.tolist() == list(range(7, count + 1, 7))
-    for samples in got:
-        for step, row in zip(samples.steps, samples.qpos, strict=True):
-            np.testing.assert_array_equal(row, qpos[int(step)])
+    for k, got in every.items():
+        steps = np.concatenate([s.steps for s in got])
+        assert steps.tolist() == list(range(k, count + 1, k))
+        for samples in got:
+            for step, row in zip(samples.steps, samples.qpos, strict=True):
+                np.testing.assert_array_equal(row, qpos[int(step)])
+    world.hand_over()  # nothing more is held
+    assert len(every[7]) == 1 and len(every[1]) == 3
+
+
+def test_held_samples_come_before_the_listener_s_next_call_and_the_reset() -> None:
+    """A listener sees its steps in order: the samples held from an open-loop run are handed
+    over before the world next calls it step by step, and before a reset."""
+    world = World.load()
+    order: list[int] = []
+    world.add_listener(lambda w: order.append(w.steps), every=5,
+                       on_samples=lambda w, s: order.extend(s.steps.tolist()))
+    world.drive(np.array([0]), np.full((31, 1), float(world.data.ctrl[0])))
+    assert order == []
+    for _ in range(5):
+        world.step()  # one step at a time: a plain call at step 35
+    assert order == [5, 10, 15, 20, 25, 30, 35]
+    world.drive(np.array([0]), np.full((12, 1), float(world.data.ctrl[0])))
+    world.reset()
+    assert order[-2:] == [40, 45]
 
 
 @pytest.mark.parametrize("sampled", [False, True])
@@ -344,6 +370,7 @@ def test_a_warning_inside_an_open_loop_run_is_counted_and_the_run_completes(
         rows[100] = np.nan
         world.drive(np.array([0]), rows)
         world.drive(np.array([0]), rows[:50].copy() * 0 + world.data.ctrl[0])
+        world.hand_over()
         return world, seen
 
     mujoco.set_mju_user_warning(lambda message: None)  # MuJoCo prints the bad control

@@ -60,8 +60,9 @@ class TurnWorld(Protocol):
     def begin(self, start: Canonical, on_tick: TickFn | None, tick_hz: float | None,
               on_samples: SamplesFn | None = None) -> WorldInfo:
         """Set up an episode from a start state; call `on_tick` at `tick_hz` (physics only),
-        and `on_samples`, if given, after each chunk of an open-loop run with the samples of
-        the `tick_hz` steps in it (see `sim.world.World.add_listener`)."""
+        and `on_samples`, if given, with the samples of the `tick_hz` steps in open-loop runs,
+        in batches, each before the world returns from the call that stepped it (see
+        `sim.world.World.add_listener`)."""
         ...
 
     def plan(self, actor: str, action: Action, state: Canonical) -> PlacementPlan:

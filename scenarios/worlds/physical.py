@@ -8,6 +8,7 @@ can place.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -177,17 +178,23 @@ class PhysicalWorld:
             # Beside the blocks as perceived, not as the ideal lattice has them.
             target = robot_target(self._seen, plan.cell)
             pos, yaw = target.pos, target.yaw
-        if plan.actor == "human":
-            scene.hand.place(plan.block, pos, yaw)
-        else:
-            scene.planner.place_block(scene.physics, plan.block, pos, yaw)
+        try:
+            if plan.actor == "human":
+                scene.hand.place(plan.block, pos, yaw)
+            else:
+                scene.planner.place_block(scene.physics, plan.block, pos, yaw)
+        except BaseException:  # the samples up to a fault too, but the fault is what is raised
+            with contextlib.suppress(Exception):
+                scene.physics.hand_over()
+            raise
+        scene.physics.hand_over()  # the observers' samples before the loop's next event
         return float(np.linalg.norm(scene.physics.block_pose(plan.block)[0] - pos) * 1000.0)
 
     def perceive(self) -> Perceived:
         from sim.perception import perceive
 
         physics = self.scene.physics
-        physics.settle(SETTLE_BEFORE_PERCEIVING_S)
+        physics.settle(SETTLE_BEFORE_PERCEIVING_S)  # step by step: nothing is held after it
         if self.frame is None:
             seen = perceive(physics, None, near=np.array(self.anchor_xy))
         else:
