@@ -90,12 +90,16 @@ _OPEN_LOOP_INPUTS = int(
 those it is not given back to the model's defaults (the hand's welds would drop, its mocap
 body jump home). Applied forces are added where some are set."""
 _APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
-OPEN_LOOP_CHUNK = 240
-"""Steps per rollout call of an open-loop run that listeners sample (240 steps of 3 ms: 0.72 s
-simulated, 40 samples at 60 Hz)."""
-HELD_SAMPLES = OPEN_LOOP_CHUNK
-"""Samples the world holds for a listener before it hands them over (`World.add_listener`):
-one chunk's at every step at most, 4 s of simulated time at 60 Hz. Python finds the caches
+OPEN_LOOP_CHUNK = 720
+"""Steps per rollout call of an open-loop run that listeners sample (720 steps of 3 ms: 2.2 s
+simulated, 120 samples at 60 Hz). Each return to Python costs (`HELD_SAMPLES`), a larger
+buffer of states costs each step: with the samples held, the open-loop runs of recorded
+episodes took 0.980, 0.969 and 0.988 of their time with chunks of 240 (three sittings of
+30-40 interleaved episodes), with 1440 0.954 and 0.996."""
+HELD_SAMPLES = 240
+"""Samples the world holds for a listener before it hands them over (`World.add_listener`),
+4 s of simulated time at 60 Hz; at least a chunk's, for a listener of every few steps.
+Python finds the caches
 cold after each return from MuJoCo, so the work done there costs many times its warm cost:
 a chunk's hand-over (its `Samples`, the listener's call) took 137 us after a 240-step
 rollout, 16 us after none; copying the chunk's rows into the held arrays costs ~30 us."""
@@ -347,7 +351,7 @@ class World:
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
         held = (None if on_samples is None else
-                _HeldSamples(HELD_SAMPLES, self.model.nq, self.model.nmocap))
+                _HeldSamples(_held_capacity(every), self.model.nq, self.model.nmocap))
         self._listeners.append(_Listener(fn, int(every), on_samples, held))
         self._schedule()
 
@@ -371,7 +375,7 @@ class World:
         if held is None or held.count == 0 or item.on_samples is None:
             return
         n, model = held.count, self.model
-        item.held = _HeldSamples(HELD_SAMPLES, model.nq, model.nmocap)  # theirs to keep
+        item.held = _HeldSamples(len(held.steps), model.nq, model.nmocap)  # theirs to keep
         nmocap = model.nmocap
         item.on_samples(self, Samples(
             steps=held.steps[:n], times=held.state[:n, 0], qpos=held.state[:n, 1:],
@@ -440,7 +444,7 @@ class World:
 
         Like `drive`, an open-loop run: its steps run inside MuJoCo (`mujoco.rollout`, no
         Python between them, the same states bit for bit), and listeners that take
-        `Samples` get the states of their steps in one call per `OPEN_LOOP_CHUNK` steps.
+        `Samples` get the states of their steps in batches (`add_listener`).
         While a listener without `on_samples` is due, the run goes step by step instead and
         calls it at its steps."""
         positions, quats = np.asarray(positions, dtype=float), np.asarray(quats, dtype=float)
@@ -618,6 +622,12 @@ class World:
             held.mocap[at] = inputs[rows, pos_at:mocap_end]
             held.count += n
             self._holding = True
+
+
+def _held_capacity(every: int) -> int:
+    """The samples held for a listener of every `every` steps: `HELD_SAMPLES`, or a chunk's
+    if more (a chunk's samples are held in one go)."""
+    return max(HELD_SAMPLES, -(-OPEN_LOOP_CHUNK // every))
 
 
 _COMPILED: dict[tuple[object, ...], mujoco.MjModel] = {}

@@ -303,7 +303,8 @@ def test_samples_are_the_states_at_the_listeners_steps() -> None:
 def test_a_long_run_s_samples_are_held_and_handed_over_in_batches() -> None:
     """A run longer than OPEN_LOOP_CHUNK records its states chunk by chunk: each listener's
     samples are its own steps, across the chunks' ends, with the step loop's states, handed
-    over once HELD_SAMPLES are held and the rest at `hand_over`."""
+    over once its held arrays are full (HELD_SAMPLES, or a chunk's if more) and the rest at
+    `hand_over`."""
     from planner.arm import ArmIndex
     from sim.world import HELD_SAMPLES, OPEN_LOOP_CHUNK
 
@@ -315,9 +316,10 @@ def test_a_long_run_s_samples_are_held_and_handed_over_in_batches() -> None:
     count = 2 * OPEN_LOOP_CHUNK + 45
     rows = world.data.ctrl[actuators] + np.linspace(0.0, 0.4, count)[:, None]
     world.drive(actuators, rows)
-    assert every[7] == [] and [len(s.steps) for s in every[1]] == [HELD_SAMPLES] * 2
+    full = max(HELD_SAMPLES, OPEN_LOOP_CHUNK)  # an every-step listener holds a chunk's at least
+    assert every[7] == [] and [len(s.steps) for s in every[1]] == [full] * 2
     world.hand_over()
-    assert [len(s.steps) for s in every[1]] == [HELD_SAMPLES] * 2 + [count - 2 * HELD_SAMPLES]
+    assert [len(s.steps) for s in every[1]] == [full] * 2 + [count - 2 * full]
     qpos = {}
     for row in rows:
         reference.data.ctrl[actuators] = row
