@@ -101,6 +101,10 @@ class RecordingObserver:
         self._image_every = 1
         self._last_image: np.ndarray | None = None  # the video frame logged last
         self._decision = "none yet"
+        self._size = 0  # blocks in a goal
+        # In the last turn the placement's last batch of samples goes to the writer at once,
+        # which works it out while the world settles and is perceived, not at the close
+        self._last_turn = False
         self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
     @property
@@ -116,6 +120,11 @@ class RecordingObserver:
                 return
             if event.samples is not None:
                 rec.record_samples(event.samples)
+                if self._last_turn:
+                    from sim.world import HELD_SAMPLES
+
+                    if len(event.samples.times) < HELD_SAMPLES:  # the placement's last batch:
+                        rec.flush()  # sent now, the close has less left to write
                 return
             rec.record_pose(event.physics.data)
             if self._frames is not None and rec.sample_count % self._image_every == 0:
@@ -131,6 +140,7 @@ class RecordingObserver:
             return
         self._sync()
         if isinstance(event, PlacementStarted):
+            self._last_turn = len(self._placed) + 1 >= self._size
             rec.log_event(f"{event.actor} places {event.block} for {event.action!r} at cell "
                           f"{event.cell}")
         elif isinstance(event, DecisionMade):
@@ -192,6 +202,7 @@ class RecordingObserver:
         self._setup, self._physics = s, event.physics
         names, forms = goal_set(s.goals)
         self._forms = list(zip(names, forms, strict=True))
+        self._size = len(forms[0]) if forms else 0
         model = event.physics.model
         rec = self._recorder = Recorder(
             self.path, model, recording_id=f"{s.name}-{s.robot}-{event.seed}", goals=names,
