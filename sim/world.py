@@ -99,10 +99,9 @@ episodes took 0.980, 0.969 and 0.988 of their time with chunks of 240 (three sit
 HELD_SAMPLES = 240
 """Samples the world holds for a listener before it hands them over (`World.add_listener`),
 4 s of simulated time at 60 Hz; at least a chunk's, for a listener of every few steps.
-Python finds the caches
-cold after each return from MuJoCo, so the work done there costs many times its warm cost:
-a chunk's hand-over (its `Samples`, the listener's call) took 137 us after a 240-step
-rollout, 16 us after none; copying the chunk's rows into the held arrays costs ~30 us."""
+Python finds the caches cold after each return from MuJoCo, so the work done there costs
+many times its warm cost: a chunk's hand-over (its `Samples`, the listener's call) took
+137 us after a 240-step rollout, 16 us after none; holding the chunk's rows costs ~30 us."""
 
 
 class World:
@@ -345,9 +344,10 @@ class World:
         With `on_samples`, open-loop runs (`drive`, `move_mocap`, `step(n)`) do not step one
         step at a time to call `fn` at each (while every listener has `on_samples`): the world
         keeps the states of the listener's steps and hands them over in order, as
-        `on_samples(world, samples)`, once it holds `HELD_SAMPLES` of them, before it next
-        calls `fn`, when the listener is removed or the world reset, and at `hand_over()`,
-        which whoever reads the world alongside the samples calls first."""
+        `on_samples(world, samples)`, once it holds `HELD_SAMPLES` of them (or a chunk's, if
+        more), before it next calls `fn`, when the listener is removed or the world reset,
+        and at `hand_over()`, which whoever reads the world alongside the samples calls
+        first."""
         if every < 1:
             raise ValueError(f"a listener's interval must be at least 1 step, got {every}")
         held = (None if on_samples is None else
@@ -366,7 +366,7 @@ class World:
     def hand_over(self) -> None:
         """Hand every listener the samples the world holds for it (`add_listener`)."""
         if self._holding:
-            for item in self._listeners:
+            for item in list(self._listeners):  # a listener may add or remove listeners
                 self._hand_over(item)
             self._holding = False
 
@@ -604,7 +604,7 @@ class World:
         pos_at, quat_at = self._mocap_columns(spec)  # quat_at is pos_at + 3 nmocap
         head, mocap_end = 1 + self.model.nq, quat_at + 4 * self.model.nmocap
         count = len(states)
-        for item in self._listeners:
+        for item in list(self._listeners):  # a hand-over may add or remove listeners
             held = item.held
             if held is None:
                 continue
