@@ -102,8 +102,8 @@ class RecordingObserver:
         self._last_image: np.ndarray | None = None  # the video frame logged last
         self._decision = "none yet"
         self._size = 0  # blocks in a goal
-        # In the last turn the placement's last batch of samples goes to the writer at once,
-        # which works it out while the world settles and is perceived, not at the close
+        # In the last turn each batch of samples goes to the writer at once, which works the
+        # placement's last out while the world settles and is perceived, not at the close
         self._last_turn = False
         self._status: tuple[Any, ...] = ((), {}, [], "")  # state, owners, outlines, last turn
 
@@ -120,11 +120,8 @@ class RecordingObserver:
                 return
             if event.samples is not None:
                 rec.record_samples(event.samples)
-                if self._last_turn:
-                    from sim.world import HELD_SAMPLES
-
-                    if len(event.samples.times) < HELD_SAMPLES:  # the placement's last batch:
-                        rec.flush()  # sent now, the close has less left to write
+                if self._last_turn:  # sent now: the close, next, has less left to write
+                    rec.flush()
                 return
             rec.record_pose(event.physics.data)
             if self._frames is not None and rec.sample_count % self._image_every == 0:

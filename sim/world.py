@@ -162,8 +162,7 @@ class World:
         self._next_due: float = math.inf  # the step count at which a listener is next due
         self._state0 = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))  # an open loop's start
         self._warm0 = np.empty(model.nv)
-        # a chunk's states: small enough to stay in cache (rollout writes a state a step;
-        # into a buffer of a whole run, 0.3-0.4 us a step more)
+        # a chunk's states (rollout writes one a step), reused from run to run
         self._states = np.empty((1, OPEN_LOOP_CHUNK, self._state0.size))
         # on the calling thread (no pool to start); one per world, as worlds may live on
         # threads of their own
@@ -407,8 +406,8 @@ class World:
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by n timesteps, calling listeners at their steps (or, if
-        they all take `Samples`, after each chunk of the n steps: an open-loop run of the
-        inputs as they are, see `move_mocap`)."""
+        they all take `Samples`, an open-loop run of the inputs as they are, its samples held:
+        see `add_listener` and `move_mocap`)."""
         if self.steps + n < self._next_due:  # no listener due: one call, no bookkeeping
             mujoco.mj_step(self.model, self.data, nstep=n)
             self.steps += n
@@ -534,9 +533,10 @@ class World:
 
     def _run_open_loop(self, inputs: np.ndarray, spec: int) -> None:
         """Step once per row of `inputs` inside MuJoCo. Where listeners are due in the run, it
-        goes in chunks of `OPEN_LOOP_CHUNK` steps, each recording its states, and hands
-        those listeners their samples after each chunk; where one of them takes no samples,
-        step by step instead. Listeners added during the run take part from the next one."""
+        goes in chunks of `OPEN_LOOP_CHUNK` steps, each recording its states, and holds
+        those listeners' samples after each chunk (`_hold_samples`); where one of them takes
+        no samples, step by step instead. Listeners added during the run take part from the
+        next one."""
         count = len(inputs)
         if self._plain_listener_due(count):
             self._step_through(inputs, spec)

@@ -16,7 +16,7 @@ from ppbr.blocks import Action, Canonical, Cell
 TickFn = Callable[[Any], None]
 """Called with the physics (a `sim.world.World`) at the observers' sampling rate."""
 SamplesFn = Callable[[Any, Any], None]
-"""Called with the physics and the `sim.world.Samples` of a chunk of an open-loop run."""
+"""Called with the physics and a batch of `sim.world.Samples` from open-loop runs."""
 
 
 @dataclass(frozen=True)
