@@ -2,9 +2,9 @@
 
 A recorder samples the physics' state (`qpos` and the mocap poses, see
 `scenarios.recording.Recorder`) straight into a slot of the arena and sends the writer only
-the slot's place: a pose batch (240 samples of 26 bodies, 177 KB) cost the episode 170-280 us
-through the pipe, a copy into the kernel and one out of it. Each recorder takes two slots and
-fills one while the writer reads the other.
+the slot's place. Through the pipe, a 177 KB pose batch cost the episode 170-280 us, a copy
+into the kernel and one out of it; a batch is now 192 KB (240 samples of 100 numbers). Each
+recorder takes two slots and fills one while the writer reads the other.
 
 A slot is a 64-byte header, whose first word is 1 while the writer may still read the slot
 (the recorder sets it before it sends the slot, the writer clears it once the batch is
