@@ -389,8 +389,24 @@ def _rebuild(value: Any, leaf: Callable[[Any], Any]) -> Any:
     return leaf(value)
 
 
+def _may_hold_arrays(message: tuple[Any, ...]) -> bool:
+    """Whether a message may carry arrays worth frames of their own: a scene, a pose batch
+    sent through the pipe, a camera image. The others (a pose batch's `SlotRef`, logs of
+    text and lists, checkpoints) are pickled as they are: walking them cost 20-60 us a
+    message after a rollout (most messages come then), and an array among them would still
+    pickle."""
+    op = message[0]
+    if op == "logs":
+        return any(entry[2] == "image" for entry in message[2])
+    if op == "poses":
+        return not isinstance(message[2], SlotRef)
+    return op == "open"
+
+
 def _without_arrays(message: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[np.ndarray]]:
     """The message with `_Frame`s for its arrays, and the arrays."""
+    if not _may_hold_arrays(message):
+        return message, []
     arrays: list[np.ndarray] = []
 
     def frame(value: Any) -> Any:

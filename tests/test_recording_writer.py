@@ -260,6 +260,28 @@ def test_arrays_travel_as_frames_of_their_own() -> None:
     np.testing.assert_array_equal(back[3]["arrays"]["b"], [0, 2, 4])
 
 
+def test_only_messages_that_may_carry_arrays_are_walked_for_them() -> None:
+    """Logs of text and lists, a pose batch's slot and a checkpoint go as they are (walking
+    them cost 20-60 us a message); a camera image, a pose batch through the pipe and a
+    scene have their arrays taken out as frames."""
+    from scenarios.pose_arena import SlotRef
+
+    plain = [("logs", 1, [(0.5, "log", "TextLog", {"text": "a", "level": "INFO"}),
+                          (0.5, "symbolic/cells", "Boxes3D", {"centers": [[0.5, 0.5, 0.5]]})]),
+             ("poses", 1, SlotRef(0, 4, 3, 2)), ("flush", 1, 3), ("close", 1)]
+    for message in plain:
+        head, arrays = recording_writer._without_arrays(message)
+        assert head is message and arrays == []
+    pixels = np.zeros((2, 2, 3), np.uint8)
+    framed = [("logs", 1, [(0.5, "log", "TextLog", {"text": "a", "level": "INFO"}),
+                           (0.5, "camera/image", "image", {"pixels": pixels, "quality": 80})]),
+              ("poses", 1, np.zeros((2, 3)), np.zeros(2)),
+              ("open", 1, "x.rrd", {"arrays": {"body_pos": np.zeros((2, 3))}})]
+    for message, count in zip(framed, (1, 2, 1), strict=True):
+        _, arrays = recording_writer._without_arrays(message)
+        assert len(arrays) == count, message[0]
+
+
 def test_a_scene_model_draws_as_its_model_does() -> None:
     """The writer draws a `SceneModel` (what recorders send) as it would the MuJoCo model."""
     from scenarios.recording_scene import (
