@@ -216,9 +216,10 @@ def test_align_goal_turns_and_shifts_onto_the_structure() -> None:
 
 def test_blueprint_views_and_default_timeline(written: tuple[Path, int]) -> None:
     reader = rr.chunk.RrdReader(written[0])
-    views, timeline = set(), None
+    views, timeline, indexes = set(), None, set()
     for chunk in reader.stream(store=reader.blueprints()[0]):
         batch = chunk.to_record_batch()
+        indexes |= {name for name in batch.schema.names if ":" not in name}
         if "ViewBlueprint:class_identifier" in batch.schema.names:
             views.add((batch.column("ViewBlueprint:class_identifier").to_pylist()[0][0],
                        batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]))
@@ -227,6 +228,7 @@ def test_blueprint_views_and_default_timeline(written: tuple[Path, int]) -> None
     assert views == {("3D", "/world"), ("3D", "/symbolic"), ("TimeSeries", "/belief"),
                      ("TextDocument", "/status"), ("2D", "/camera"), ("TextLog", "/log")}
     assert timeline == "sim_time"
+    assert indexes == {"blueprint", "rerun.controls.RowId"}  # no log_time: the writer's clock
 
 
 def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
