@@ -9,8 +9,9 @@ bare instead of 0.33 here). With `--repeat N` the variants run in N rounds: each
 round from pair to pair and round to round (`_round_order`). The fastest run of a variant
 counts; the "paired" column is the median of a variant's time over bare's: the recording's
 over the bare run of its own pair, a video variant's over the median bare run of its round,
-which a slow moment of the machine moves less. A wall time is the whole `run_episode` call,
-files closed.
+which a slow moment of the machine moves less; the "+ms" column is the median of the same
+pairs' differences, what the variant costs an episode. A wall time is the whole `run_episode`
+call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -126,15 +127,26 @@ def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "walls_s": [r["wall_s"] for r in runs]}
 
 
-def _paired_ratio(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
-    """The median over a variant's runs of its time over bare's: a run of a pair against the
-    bare run of that pair, a video variant's run against the median bare run of its round."""
+def _paired(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> list[tuple[float, float]]:
+    """Each of a variant's runs with its bare reference, as (wall, bare wall): a run of a pair
+    with the bare run of that pair, a video variant's run with the median bare run of its
+    round."""
     of_pair = {(b["round"], b["pair"]): b["wall_s"] for b in bare}
-    ratios = [run["wall_s"] / (of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
-                               statistics.median(b["wall_s"] for b in bare
-                                                 if b["round"] == run["round"]))
-              for run in runs]
-    return statistics.median(ratios)
+    return [(run["wall_s"], of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
+             statistics.median(b["wall_s"] for b in bare if b["round"] == run["round"]))
+            for run in runs]
+
+
+def _paired_ratio(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
+    """The median over a variant's runs of its time over its bare reference's (`_paired`)."""
+    return statistics.median(wall / reference for wall, reference in _paired(runs, bare))
+
+
+def _paired_extra(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
+    """The median over a variant's runs of its time minus its bare reference's, in seconds:
+    what the variant costs an episode. A recording's cost is nearly fixed (its close, its
+    calls), so this moves less with the machine's speed than the ratio does."""
+    return statistics.median(wall - reference for wall, reference in _paired(runs, bare))
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -165,7 +177,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
-                   "paired_ratio_median": _paired_ratio(runs[name], runs["bare"])}
+                   "paired_ratio_median": _paired_ratio(runs[name], runs["bare"]),
+                   "paired_extra_s_median": _paired_extra(runs[name], runs["bare"])}
             for name, t in timings.items()
         },
     }
@@ -177,11 +190,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         print(f"episode benchmark: {result['scenario']}, {repeat} round(s) of "
               f"{SHORT_PAIRS} bare-and-recording pairs and each video variant once; the "
               "fastest run of each")
-        print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'paired':>9}{'sim s':>8}  files")
+        print(f"{'variant':<18}{'wall s':>9}{'x bare':>9}{'paired':>9}{'+ms':>9}{'sim s':>8}"
+              "  files")
         for name, t in result["variants"].items():
             files = ", ".join(f"{k} {v / 1e6:.1f} MB" for k, v in t["bytes"].items())
             print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.3f}"
-                  f"{t['paired_ratio_median']:>9.3f}{t['sim_s']:>8.1f}  {files}")
+                  f"{t['paired_ratio_median']:>9.3f}{1e3 * t['paired_extra_s_median']:>9.1f}"
+                  f"{t['sim_s']:>8.1f}  {files}")
         ceiling = result["real_time_factor_mj_step"]
         share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
