@@ -135,23 +135,31 @@ def _static_chunk(entity: str, *archetypes: Any) -> Any:
     return rr.chunk.Chunk.from_columns(entity, indexes=[], columns=columns)
 
 
+def _blueprint_storage(application_id: str, blueprint: Any) -> Any:
+    """The blueprint's stream, encoded as Rerun's `save` encodes it (the same calls, which
+    Rerun does not promise), but without the writer's wall clock (`log_time`)."""
+    from rerun import bindings
+    from rerun.recording_stream import RecordingStream
+
+    stream = RecordingStream._from_native(bindings.new_blueprint(
+        application_id=application_id, make_default=False, make_thread_default=False,
+        default_enabled=True))
+    stream.set_log_time_enabled(False)
+    stream.set_time("blueprint", sequence=0)  # as Rerun's own blueprints are
+    blueprint.to_blueprint()._log_to_stream(stream)
+    return stream.memory_recording().storage
+
+
 def _save(rec: Any, path: str, application_id: str, blueprint: Any) -> None:
-    """`rec.save(path, default_blueprint=blueprint)`, the blueprint's stream without the
-    writer's wall clock (Rerun's `log_time`), as the recording's: a column for each of the
+    """`rec.save(path, default_blueprint=blueprint)`, the blueprint's stream without
+    `log_time`, as the recording's (`_blueprint_storage`): a column for each of the
     blueprint's 25 entities, which cost the close 0.6 ms of its footer (2.27 -> 1.65 ms for
     the blueprint alone) and the file 10 KB. Where this Rerun lacks the calls it takes,
     the plain `save`."""
     try:
         from rerun import bindings
-        from rerun.recording_stream import RecordingStream
 
-        stream = RecordingStream._from_native(bindings.new_blueprint(
-            application_id=application_id, make_default=False, make_thread_default=False,
-            default_enabled=True))
-        stream.set_log_time_enabled(False)
-        stream.set_time("blueprint", sequence=0)  # as Rerun's own blueprints are
-        blueprint.to_blueprint()._log_to_stream(stream)
-        storage = stream.memory_recording().storage
+        storage = _blueprint_storage(application_id, blueprint)
         save = partial(bindings.save, recording=rec.to_native(), write_footer=True)
     except (ImportError, AttributeError, TypeError):
         rec.save(path, default_blueprint=blueprint)

@@ -260,6 +260,32 @@ def test_arrays_travel_as_frames_of_their_own() -> None:
     np.testing.assert_array_equal(back[3]["arrays"]["b"], [0, 2, 4])
 
 
+def test_without_rerun_s_blueprint_calls_the_plain_save_writes_the_blueprint(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The writer builds the blueprint's stream itself (without log_time) with calls Rerun
+    does not promise; where they fail, Rerun's plain `save` still puts the layout in the
+    file (with log_time)."""
+    def missing(*args: Any) -> None:
+        raise AttributeError("no such call in this Rerun")
+
+    model = mujoco.MjModel.from_xml_string(TINY)
+    indexes = {}
+    for name in ("own", "plain"):
+        if name == "plain":
+            monkeypatch.setattr(recording_writer, "_blueprint_storage", missing)
+        path = tmp_path / f"{name}.rrd"
+        session = _session(path, model)
+        session.close()
+        reader = rr.chunk.RrdReader(path)
+        names: set[str] = set()
+        for chunk in reader.stream(store=reader.blueprints()[0]):
+            names |= set(chunk.to_record_batch().schema.names)
+        assert "ViewBlueprint:space_origin" in names, name
+        indexes[name] = {n for n in names if ":" not in n}
+    assert indexes["own"] == {"blueprint", "rerun.controls.RowId"}
+    assert indexes["plain"] == {"blueprint", "log_time", "rerun.controls.RowId"}
+
+
 def test_only_messages_that_may_carry_arrays_are_walked_for_them() -> None:
     """Logs of text and lists, a pose batch's slot and a checkpoint go as they are (walking
     them cost 20-60 us a message); a camera image, a pose batch through the pipe and a
