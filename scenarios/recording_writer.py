@@ -156,15 +156,15 @@ def _save(rec: Any, path: str, application_id: str, blueprint: Any) -> None:
     blueprint's 25 entities, which cost the close 0.6 ms of its footer (2.27 -> 1.65 ms for
     the blueprint alone) and the file 10 KB. Where this Rerun lacks the calls it takes,
     the plain `save`."""
-    try:
-        from rerun import bindings
+    from rerun import bindings
 
+    try:
         storage = _blueprint_storage(application_id, blueprint)
-        save = partial(bindings.save, recording=rec.to_native(), write_footer=True)
     except (ImportError, AttributeError, TypeError):
         rec.save(path, default_blueprint=blueprint)
         return
-    save(path=path, default_blueprint=storage)
+    bindings.save(path=path, default_blueprint=storage, recording=rec.to_native(),
+                  write_footer=True)
 
 
 class Session:
