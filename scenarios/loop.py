@@ -14,6 +14,7 @@ world, so an episode without faults gives the same sequence symbolically and in 
 
 from __future__ import annotations
 
+import ctypes
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -109,13 +110,18 @@ def play(
         error = {"where": run.where, "type": type(exc).__name__, "message": str(exc)}
     except KeyboardInterrupt as exc:
         status, raised = "interrupted", exc
-        error = {"where": run.where, "type": "KeyboardInterrupt", "message": "interrupted"}
     except Exception as exc:
-        status = "error"
-        error = {"where": run.where, "type": type(exc).__name__, "message": str(exc),
-                 "traceback": traceback.format_exc()}
-        if strict:
-            raised = exc
+        if _is_interrupt(exc):
+            status, raised = "interrupted", KeyboardInterrupt()
+            raised.__cause__ = exc
+        else:
+            status = "error"
+            error = {"where": run.where, "type": type(exc).__name__, "message": str(exc),
+                     "traceback": traceback.format_exc()}
+            if strict:
+                raised = exc
+    if status == "interrupted":
+        error = {"where": run.where, "type": "KeyboardInterrupt", "message": "interrupted"}
     if error is not None:
         bus.emit(FaultRaised(len(run.steps), _actor(run.where), status, error["type"],
                              error["message"]))
@@ -153,6 +159,20 @@ def play(
     if raised is not None:
         raise raised
     return result
+
+
+def _is_interrupt(exc: BaseException) -> bool:
+    """Whether an exception stands for an interrupt: one raised while handling it, or
+    ctypes' report of one. A signal handler's KeyboardInterrupt raised while ctypes converts
+    a call's arguments (in EGL's calls while a frame renders) reaches us as an ArgumentError
+    that only names it, and the handler fires once: the run was stopped all the same."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt) or (
+                isinstance(seen, ctypes.ArgumentError) and "KeyboardInterrupt" in str(seen)):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
 
 
 def _ticker(bus: Bus) -> Callable[[Any], None]:

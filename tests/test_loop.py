@@ -121,6 +121,34 @@ def test_an_unexpected_error_is_an_error_with_its_traceback_and_observers_close(
         play(SETUP, Broken(), seed=0, strict=True)
 
 
+@pytest.mark.parametrize("disguise", ["ctypes", "context"])
+def test_an_interrupt_in_disguise_is_an_interrupt(disguise: str) -> None:
+    """A SIGINT that lands while ctypes converts a call's arguments (EGL's, as a frame
+    renders) comes as an ArgumentError naming it; one while something else fails comes as
+    that failure's context. Either way the episode was interrupted, and play says so."""
+    import ctypes
+
+    class Stopped(SymbolicWorld):
+        def execute(self, plan: PlacementPlan) -> float | None:
+            if plan.actor == "robot":
+                if disguise == "ctypes":
+                    raise ctypes.ArgumentError("argument 1: KeyboardInterrupt: ")
+                try:
+                    raise KeyboardInterrupt
+                except KeyboardInterrupt:
+                    raise OSError("closing the file failed") from None
+            return super().execute(plan)
+
+    events = Events()
+    with pytest.raises(KeyboardInterrupt):
+        play(SETUP, Stopped(), seed=0, observers=[events])
+    ended = next(e for e in events.seen if isinstance(e, EpisodeEnded)).result
+    assert ended.status == "interrupted" and ended.error is not None
+    assert ended.error["type"] == "KeyboardInterrupt"
+    assert ended.error["where"] == "step 1 (robot)"
+    assert events.closed == 1
+
+
 def test_a_typed_world_fault_is_a_fault_without_traceback() -> None:
     from planner.errors import UnreachableTarget
 
