@@ -48,12 +48,16 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert result["variants"]["recording+video"]["paired_ratio_median"] == pytest.approx(6.0)
     # the same pairs' differences: 0.05, 0.12, 0.04, 0.0 s; the video's 4.4 and 8.8 s
     assert recording["paired_extra_s_median"] == pytest.approx(0.045)
+    # the middle half of 1.0, 1.02, 1.05, 1.10 (quartiles inside the data's range)
+    assert recording["paired_ratio_quartiles"] == pytest.approx([1.015, 1.0625])
+    assert result["variants"]["video"]["paired_ratio_quartiles"] == pytest.approx([5.0, 5.0])
     assert result["variants"]["video"]["paired_extra_s_median"] == pytest.approx(6.6)
     assert result["real_time_factor_bare"] == pytest.approx(34.0)
     assert result["real_time_factor_mj_step"] == pytest.approx(136.0)  # the fastest bare's
     assert "_runs" not in recording
     table = capsys.readouterr().out
     assert "paired" in table and "1.035" in table and "+ms" in table and "45.0" in table
+    assert "the middle half of its 4 pairs ran 1.015-1.062x their bare runs" in table
     assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
 
 

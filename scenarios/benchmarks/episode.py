@@ -9,9 +9,10 @@ bare instead of 0.33 here). With `--repeat N` the variants run in N rounds: each
 round from pair to pair and round to round (`_round_order`). The fastest run of a variant
 counts; the "paired" column is the median of a variant's time over bare's: the recording's
 over the bare run of its own pair, a video variant's over the median bare run of its round,
-which a slow moment of the machine moves less; the "+ms" column is the median of the same
-pairs' differences, what the variant costs an episode. A wall time is the whole `run_episode`
-call, files closed.
+which a slow moment of the machine moves less (the recording's quartiles, printed below the
+table and `paired_ratio_quartiles` in the JSON, show how far the pairs spread); the "+ms"
+column is the median of the same pairs' differences, what the variant costs an episode. A
+wall time is the whole `run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -142,6 +143,18 @@ def _paired_ratio(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> flo
     return statistics.median(wall / reference for wall, reference in _paired(runs, bare))
 
 
+def _paired_quartiles(runs: list[dict[str, Any]],
+                      bare: list[dict[str, Any]]) -> tuple[float, float]:
+    """The first and third quartiles of a variant's paired ratios (`_paired`): the middle half
+    of its pairs, the spread a single sitting's median comes with here (the recording's median
+    moved 1.04-1.09 between sittings of the same code)."""
+    ratios = [wall / reference for wall, reference in _paired(runs, bare)]
+    if len(ratios) < 2:
+        return ratios[0], ratios[0]
+    q1, _, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    return q1, q3
+
+
 def _paired_extra(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
     """The median over a variant's runs of its time minus its bare reference's, in seconds:
     what the variant costs an episode. A recording's cost is nearly fixed (its close, its
@@ -178,6 +191,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
                    "paired_ratio_median": _paired_ratio(runs[name], runs["bare"]),
+                   "paired_ratio_quartiles": list(_paired_quartiles(runs[name], runs["bare"])),
                    "paired_extra_s_median": _paired_extra(runs[name], runs["bare"])}
             for name, t in timings.items()
         },
@@ -197,6 +211,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.3f}"
                   f"{t['paired_ratio_median']:>9.3f}{1e3 * t['paired_extra_s_median']:>9.1f}"
                   f"{t['sim_s']:>8.1f}  {files}")
+        low, high = result["variants"]["recording"]["paired_ratio_quartiles"]
+        print(f"recording: the middle half of its {len(runs['recording'])} pairs ran "
+              f"{low:.3f}-{high:.3f}x their bare runs")
         ceiling = result["real_time_factor_mj_step"]
         share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
