@@ -27,6 +27,21 @@ VIDEO_MULTISAMPLES = 0
 """Multisample anti-aliasing of the video's renderer. Off: on Mesa's llvmpipe (the CPU
 renderer these machines use) resolving a 4-sample buffer made a 640×480 frame cost about 6x
 a plain one (89 ms against 13 ms, measured); edges are a little more jagged."""
+LLVMPIPE_THREADS = "LP_NUM_THREADS"
+"""Mesa's llvmpipe (the CPU renderer) rasterizes on this many threads of its own, one per CPU
+by default; "0" rasterizes on the thread that renders. Read when the first GL context of a
+process is made."""
+
+
+def render_environment(cores_each: float) -> dict[str, str]:
+    """What a process that films an episode should add to its environment, given the cores it
+    has to itself (several processes sharing the machine): with one core or less, llvmpipe
+    rasterizes on the rendering thread, since its own threads could only take turns with the
+    other processes' work. `run corrigibility --video` (two workers on two cores), 12
+    alternations on a noisy machine: without them the run was faster in 9, by 2.2 s in the
+    median (runs of 23-60 s), with the same frames bit for bit. One episode with both cores
+    to itself is faster with them: 13.0-14.7 s against 15.3-15.5 s a filmed episode."""
+    return {LLVMPIPE_THREADS: "0"} if cores_each <= 1 else {}
 
 
 class VideoError(RuntimeError):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import imageio.v2 as imageio
@@ -221,3 +222,86 @@ def test_a_sub_pixel_move_reuses_the_render_and_a_larger_one_does_not(tmp_path: 
         world.data.xpos[link] += 0.2 * pos_tol  # beyond the tolerance since the render
         writer.maybe_capture(world.data)
     assert (writer.frames, writer.rendered) == (3, 2)
+
+
+RENDER_THREADS_PROBE = """
+import os, sys
+os.environ["MUJOCO_GL"] = "egl"
+os.environ.update(dict(arg.split("=", 1) for arg in sys.argv[1:]))
+import mujoco
+from scenarios.video import Camera
+model = mujoco.MjModel.from_xml_string(sys.stdin.read())
+Camera(model, "cam", 64, 48).render(mujoco.MjData(model))
+names = [open(f"/proc/self/task/{t}/comm").read() for t in os.listdir("/proc/self/task")]
+print(sum(name.startswith("llvmpipe") for name in names))
+"""
+
+
+def _llvmpipe_threads(environment: dict[str, str]) -> int:
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != video.LLVMPIPE_THREADS}
+    done = subprocess.run(
+        [sys.executable, "-c", RENDER_THREADS_PROBE, *(f"{k}={v}" for k, v in environment.items())],
+        input=TINY, capture_output=True, text=True, env=env, check=True, timeout=120)
+    return int(done.stdout.split()[-1])
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads in /proc")
+def test_a_process_with_a_core_or_less_renders_on_its_own_thread() -> None:
+    assert video.render_environment(2.0) == {}
+    sharing = video.render_environment(1.0)
+    assert sharing == video.render_environment(0.5) != {}
+    # the renderer's own rasterizing threads, with the machine to itself and without
+    assert _llvmpipe_threads({}) >= 1
+    assert _llvmpipe_threads(sharing) == 0
+
+
+def test_a_worker_sets_the_render_environment_unless_the_user_did(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from scenarios.commands import run
+
+    seen: list[str | None] = []
+    monkeypatch.setattr(run, "play", lambda job: seen.append(os.environ.get("RENDER_PROBE")))
+    monkeypatch.setattr(run, "_die_with_parent", lambda parent: None)
+    monkeypatch.setattr(run.signal, "signal", lambda signum, handler: None)
+    monkeypatch.delenv("RENDER_PROBE", raising=False)
+    run._worker_main(None, os.getpid(), {"RENDER_PROBE": "0"})  # type: ignore[arg-type]
+    monkeypatch.setenv("RENDER_PROBE", "3")
+    run._worker_main(None, os.getpid(), {"RENDER_PROBE": "0"})  # type: ignore[arg-type]
+    assert seen == ["0", "3"]
+
+
+def test_workers_that_share_the_cores_get_the_render_environment(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from scenarios.commands import run
+
+    started: list[tuple[object, ...]] = []
+
+    class FakeProcess:  # starts nothing: records what a worker would be given
+        def __init__(self, target: object, args: tuple[object, ...], name: str) -> None:
+            self.args, self.sentinel, self.pid = args, None, None
+
+        def start(self) -> None:
+            started.append(self.args)
+
+        def is_alive(self) -> bool:
+            return False
+
+        def join(self, timeout: float | None = None) -> None:
+            pass
+
+    class Context:
+        Process = FakeProcess
+
+    class Job:
+        class scenario:  # stands in for a Scenario
+            robot = "ppbr"
+
+    monkeypatch.setattr(run.multiprocessing, "get_context", lambda method: Context())
+    monkeypatch.setattr(run.multiprocessing.connection, "wait", lambda *a, **k: [])
+    monkeypatch.setattr(run.os, "cpu_count", lambda: 2)
+    run._play_in_workers([Job(), Job()], 2)  # type: ignore[list-item]
+    run._play_in_workers([Job(), Job()], 1)  # type: ignore[list-item]
+    assert [args[2] for args in started] == [video.render_environment(1.0)] * 2 + [{}] * 2

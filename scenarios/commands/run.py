@@ -252,8 +252,11 @@ def _play_in_workers(jobs: list[PlayJob], workers: int) -> None:
     """Each job in its own spawned process, at most `workers` at once. Each worker writes its
     own JSON; on an interrupt every running worker is told to stop (SIGINT), given
     STOP_GRACE_S to record its episode as interrupted, then killed; none outlives the run."""
+    from scenarios.video import render_environment
+
     # Spawned, not forked: each worker opens its own EGL context for the video.
     context = multiprocessing.get_context("spawn")
+    environment = render_environment((os.cpu_count() or 1) / workers)
     pending = list(jobs)
     running: list[multiprocessing.process.BaseProcess] = []
     try:
@@ -261,7 +264,7 @@ def _play_in_workers(jobs: list[PlayJob], workers: int) -> None:
             while pending and len(running) < workers:
                 job = pending.pop(0)
                 process = context.Process(
-                    target=_worker_main, args=(job, os.getpid()),
+                    target=_worker_main, args=(job, os.getpid(), environment),
                     name=f"ppbr-run-{job.scenario.robot}",
                 )  # fmt: skip
                 process.start()
@@ -294,9 +297,12 @@ def _stop(processes: list[multiprocessing.process.BaseProcess]) -> None:
         process.join()
 
 
-def _worker_main(job: PlayJob, parent: int) -> None:
+def _worker_main(job: PlayJob, parent: int, environment: dict[str, str] | None = None) -> None:
     """A worker: stops (recording its episode as interrupted) at SIGINT or SIGTERM, and when
-    the process that started it dies, whatever killed that one."""
+    the process that started it dies, whatever killed that one. `environment`: variables it
+    sets before it renders (`scenarios.video.render_environment`), where the user has not."""
+    for name, value in (environment or {}).items():
+        os.environ.setdefault(name, value)
     handler = InterruptOnce()
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
