@@ -147,7 +147,7 @@ def _paired_quartiles(runs: list[dict[str, Any]],
                       bare: list[dict[str, Any]]) -> tuple[float, float]:
     """The first and third quartiles of a variant's paired ratios (`_paired`): the middle half
     of its pairs, the spread a single sitting's median comes with here (the recording's median
-    moved 1.04-1.09 between sittings of the same code)."""
+    moved 0.99-1.09 between sittings of the same code in one session)."""
     ratios = [wall / reference for wall, reference in _paired(runs, bare)]
     if len(ratios) < 2:
         return ratios[0], ratios[0]
