@@ -138,28 +138,20 @@ def _paired(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> list[tupl
             for run in runs]
 
 
-def _paired_ratio(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
-    """The median over a variant's runs of its time over its bare reference's (`_paired`)."""
-    return statistics.median(wall / reference for wall, reference in _paired(runs, bare))
-
-
-def _paired_quartiles(runs: list[dict[str, Any]],
-                      bare: list[dict[str, Any]]) -> tuple[float, float]:
-    """The first and third quartiles of a variant's paired ratios (`_paired`): the middle half
-    of its pairs, the spread a single sitting's median comes with here (the recording's median
-    moved 0.99-1.09 between sittings of the same code in one session)."""
-    ratios = [wall / reference for wall, reference in _paired(runs, bare)]
-    if len(ratios) < 2:
-        return ratios[0], ratios[0]
-    q1, _, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
-    return q1, q3
-
-
-def _paired_extra(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> float:
-    """The median over a variant's runs of its time minus its bare reference's, in seconds:
-    what the variant costs an episode. A recording's cost is nearly fixed (its close, its
-    calls), so this moves less with the machine's speed than the ratio does."""
-    return statistics.median(wall - reference for wall, reference in _paired(runs, bare))
+def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> dict[str, Any]:
+    """A variant's runs against their bare references (`_paired`): the median of their ratios,
+    the ratios' first and third quartiles (the middle half of the pairs: the spread a single
+    sitting's median comes with here, where the recording's median moved 0.99-1.09 between
+    sittings of the same code in one session), and the median of their differences in
+    seconds, what the variant costs an episode (a recording's cost is nearly fixed, its close
+    and its calls, so this moves less with the machine's speed than the ratio does)."""
+    pairs = _paired(runs, bare)
+    ratios = [wall / reference for wall, reference in pairs]
+    q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
+                 else ratios * 3)
+    return {"paired_ratio_median": statistics.median(ratios),
+            "paired_ratio_quartiles": [q1, q3],
+            "paired_extra_s_median": statistics.median(wall - ref for wall, ref in pairs)}
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -190,9 +182,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
-                   "paired_ratio_median": _paired_ratio(runs[name], runs["bare"]),
-                   "paired_ratio_quartiles": list(_paired_quartiles(runs[name], runs["bare"])),
-                   "paired_extra_s_median": _paired_extra(runs[name], runs["bare"])}
+                   **_paired_summary(runs[name], runs["bare"])}
             for name, t in timings.items()
         },
     }
