@@ -20,6 +20,12 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         "video": [5.5, 11.0],  # over its round's median bare (1.1, 2.2): 5.0 and 5.0
         "recording+video": [6.6, 13.2],
     }
+    cpus = {  # CPU time of the same runs: the recording's pairs differ by 0.02, 0.05, 0.01, 0
+        "bare": [0.9, 1.0, 1.8, 2.0],
+        "recording": [0.92, 1.05, 1.81, 2.0],
+        "video": [5.0, 9.0],  # over its round's median bare (0.95, 1.9): +4.05 and +7.1
+        "recording+video": [6.0, 12.0],
+    }
     played: dict[str, int] = {name: 0 for name in walls}
     calls: list[str] = []
 
@@ -31,7 +37,7 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
             wall = walls[name][played[name]]
             played[name] += 1
         return {"wall_s": wall, "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {},
-                "mj_step_s": 0.25 * wall}
+                "mj_step_s": 0.25 * wall, "cpu_s": cpus[name][played[name] - 1] if i >= 0 else 9.0}
 
     monkeypatch.setattr(bench, "_time_once", fake)
     monkeypatch.setattr(bench, "SHORT_PAIRS", 2)
@@ -48,6 +54,9 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert result["variants"]["recording+video"]["paired_ratio_median"] == pytest.approx(6.0)
     # the same pairs' differences: 0.05, 0.12, 0.04, 0.0 s; the video's 4.4 and 8.8 s
     assert recording["paired_extra_s_median"] == pytest.approx(0.045)
+    # the CPU time's differences in the same pairs: median of 0.02, 0.05, 0.01, 0.0
+    assert recording["paired_extra_cpu_s_median"] == pytest.approx(0.015)
+    assert result["variants"]["video"]["paired_extra_cpu_s_median"] == pytest.approx(5.575)
     # the middle half of 1.0, 1.02, 1.05, 1.10 (quartiles inside the data's range)
     assert recording["paired_ratio_quartiles"] == pytest.approx([1.015, 1.0625])
     assert result["variants"]["video"]["paired_ratio_quartiles"] == pytest.approx([5.0, 5.0])
@@ -58,6 +67,8 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     table = capsys.readouterr().out
     assert "paired" in table and "1.035" in table and "+ms" in table and "45.0" in table
     assert "the middle half of its 4 pairs ran 1.015-1.062x their bare runs" in table
+    assert "of its +45.0 ms, +15.0 ms of CPU time in the episode's process" in table
+    assert "the rest, +30.0 ms, waiting" in table
     assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
 
 

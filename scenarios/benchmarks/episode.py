@@ -11,8 +11,10 @@ counts; the "paired" column is the median of a variant's time over bare's: the r
 over the bare run of its own pair, a video variant's over the median bare run of its round,
 which a slow moment of the machine moves less (the recording's quartiles, printed below the
 table and `paired_ratio_quartiles` in the JSON, show how far the pairs spread); the "+ms"
-column is the median of the same pairs' differences, what the variant costs an episode. A
-wall time is the whole `run_episode` call, files closed.
+column is the median of the same pairs' differences, what the variant costs an episode; a line
+below the table splits the recording's into CPU time in the episode's process and the rest
+(`paired_extra_cpu_s_median` in the JSON). A wall time is the whole `run_episode` call, files
+closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -73,12 +75,13 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     rrd = out / f"{name}-{i}.rrd" if record else None
     mp4 = out / f"{name}-{i}.mp4" if video else None
     clock = PhysicsClock()
-    start = time.perf_counter()
+    cpu, start = time.process_time(), time.perf_counter()
     result = run_episode(scenario, rrd_path=rrd, video_path=mp4, extra_observers=[clock])
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
-    return {"wall_s": wall, "episode_loop_s": result.wall_seconds, "sim_s": result.sim_seconds,
+    return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
+            "sim_s": result.sim_seconds,
             "mj_step_s": clock.step_s,
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
@@ -128,13 +131,14 @@ def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "walls_s": [r["wall_s"] for r in runs]}
 
 
-def _paired(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> list[tuple[float, float]]:
-    """Each of a variant's runs with its bare reference, as (wall, bare wall): a run of a pair
-    with the bare run of that pair, a video variant's run with the median bare run of its
-    round."""
-    of_pair = {(b["round"], b["pair"]): b["wall_s"] for b in bare}
-    return [(run["wall_s"], of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
-             statistics.median(b["wall_s"] for b in bare if b["round"] == run["round"]))
+def _paired(runs: list[dict[str, Any]], bare: list[dict[str, Any]],
+            key: str = "wall_s") -> list[tuple[float, float]]:
+    """Each of a variant's runs with its bare reference, as (its `key`, the reference's): a
+    run of a pair with the bare run of that pair, a video variant's run with the median bare
+    run of its round."""
+    of_pair = {(b["round"], b["pair"]): b[key] for b in bare}
+    return [(run[key], of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
+             statistics.median(b[key] for b in bare if b["round"] == run["round"]))
             for run in runs]
 
 
@@ -144,14 +148,19 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
     sitting's median comes with here, where the recording's median moved 0.99-1.09 between
     sittings of the same code in one session), and the median of their differences in
     seconds, what the variant costs an episode (a recording's cost is nearly fixed, its close
-    and its calls, so this moves less with the machine's speed than the ratio does)."""
+    and its calls, so this moves less with the machine's speed than the ratio does), and of
+    their differences in the process's CPU time: the part of that cost spent computing in the
+    episode's process; the rest is time it waited (for the recording's writer, in another
+    process) or the machine did not give it."""
     pairs = _paired(runs, bare)
     ratios = [wall / reference for wall, reference in pairs]
     q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
                  else ratios * 3)
     return {"paired_ratio_median": statistics.median(ratios),
             "paired_ratio_quartiles": [q1, q3],
-            "paired_extra_s_median": statistics.median(wall - ref for wall, ref in pairs)}
+            "paired_extra_s_median": statistics.median(wall - ref for wall, ref in pairs),
+            "paired_extra_cpu_s_median": statistics.median(
+                cpu - ref for cpu, ref in _paired(runs, bare, "cpu_s"))}
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -204,6 +213,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         low, high = result["variants"]["recording"]["paired_ratio_quartiles"]
         print(f"recording: the middle half of its {len(runs['recording'])} pairs ran "
               f"{low:.3f}-{high:.3f}x their bare runs")
+        recording = result["variants"]["recording"]
+        extra, cpu = recording["paired_extra_s_median"], recording["paired_extra_cpu_s_median"]
+        print(f"recording: of its {1e3 * extra:+.1f} ms, {1e3 * cpu:+.1f} ms of CPU time in the "
+              f"episode's process (the rest, {1e3 * (extra - cpu):+.1f} ms, waiting for its "
+              "writer or not given the CPU)")
         ceiling = result["real_time_factor_mj_step"]
         share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
