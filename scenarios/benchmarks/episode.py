@@ -81,8 +81,7 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
-            "sim_s": result.sim_seconds,
-            "mj_step_s": clock.step_s,
+            "sim_s": result.sim_seconds, "mj_step_s": clock.step_s,
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
