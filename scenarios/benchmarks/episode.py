@@ -130,19 +130,17 @@ def _fastest(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "walls_s": [r["wall_s"] for r in runs]}
 
 
-def _paired(runs: list[dict[str, Any]], bare: list[dict[str, Any]],
-            key: str = "wall_s") -> list[tuple[float, float]]:
-    """Each of a variant's runs with its bare reference, as (its `key`, the reference's): a
-    run of a pair with the bare run of that pair, a video variant's run with the median bare
-    run of its round."""
-    of_pair = {(b["round"], b["pair"]): b[key] for b in bare}
-    return [(run[key], of_pair[run["round"], run["pair"]] if run["pair"] >= 0 else
-             statistics.median(b[key] for b in bare if b["round"] == run["round"]))
-            for run in runs]
+def _references(runs: list[dict[str, Any]],
+                bare: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+    """Each of a variant's runs' bare references: a run of a pair has the bare run of that
+    pair, a video variant's run the bare runs of its round (their median is its reference)."""
+    of_pair = {(b["round"], b["pair"]): b for b in bare}
+    return [[of_pair[run["round"], run["pair"]]] if run["pair"] >= 0 else
+            [b for b in bare if b["round"] == run["round"]] for run in runs]
 
 
 def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> dict[str, Any]:
-    """A variant's runs against their bare references (`_paired`): the median of their ratios,
+    """A variant's runs against their bare references (`_references`): the median of their ratios,
     the ratios' first and third quartiles (the middle half of the pairs: the spread a single
     sitting's median comes with here, where the recording's median moved 0.99-1.09 between
     sittings of the same code in one session), and the median of their differences in
@@ -151,7 +149,13 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
     their differences in the process's CPU time: the part of that cost spent computing in the
     episode's process; the rest is time it waited (for the recording's writer, in another
     process) or the machine did not give it."""
-    pairs = _paired(runs, bare)
+    references = _references(runs, bare)
+
+    def paired(key: str) -> list[tuple[float, float]]:
+        return [(run[key], statistics.median(b[key] for b in reference))
+                for run, reference in zip(runs, references, strict=True)]
+
+    pairs = paired("wall_s")
     ratios = [wall / reference for wall, reference in pairs]
     q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
                  else ratios * 3)
@@ -159,7 +163,7 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
             "paired_ratio_quartiles": [q1, q3],
             "paired_extra_s_median": statistics.median(wall - ref for wall, ref in pairs),
             "paired_extra_cpu_s_median": statistics.median(
-                cpu - ref for cpu, ref in _paired(runs, bare, "cpu_s"))}
+                cpu - ref for cpu, ref in paired("cpu_s"))}
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
