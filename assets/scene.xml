@@ -56,9 +56,12 @@
   </visual>
 
   <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
-             width="512" height="512" mark="edge" markrgb="0.8 0.8 0.8"/>
-    <material name="floor" texture="grid" texrepeat="8 8" reflectance="0.1"/>
+    <!-- A plain floor, in the mean colour of the checker texture it had (the colour the
+         recordings drew it in already). On Mesa's llvmpipe, the CPU renderer here, texturing
+         the floor (half the video's picture) cost a third of each frame: 15.6 against 10.3 ms
+         (medians of 6 alternations, one rasterizing thread); the corrigibility PPBR video
+         episode took 16.9-21.1 s textured and 13.3-13.9 s plain (3 alternations). -->
+    <material name="floor" rgba="0.154 0.253 0.353 1" reflectance="0.1"/>
     <material name="table" rgba="0.62 0.50 0.38 1"/>
     <material name="table_leg" rgba="0.35 0.28 0.22 1"/>
     <material name="human_cube" rgba="0.90 0.45 0.10 1"/>

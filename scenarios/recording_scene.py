@@ -89,8 +89,8 @@ bodies' poses follow from."""
 class SceneModel:
     """What a recording draws of a MuJoCo model: its sizes, body and geom names and
     `SCENE_ARRAYS`, read as the model's own attributes. The writer is sent this instead of
-    the model: pickling the model (0.85 MB with a floor texture) cost the episode 1.3 ms,
-    and these arrays go down the pipe from the model's own memory."""
+    the model: pickling the model (0.85 MB, when the scene's floor had a texture) cost the
+    episode 1.3 ms, and these arrays go down the pipe from the model's own memory."""
 
     def __init__(self, nbody: int, ngeom: int, body_names: Sequence[str],
                  geom_names: Sequence[str], arrays: dict[str, np.ndarray]) -> None:
@@ -197,7 +197,7 @@ def xyzw(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float, 
 def texture_mean(model: Any, mat: int, means: dict[int, np.ndarray | None] | None = None
                  ) -> np.ndarray | None:
     """Mean RGB (0..1) of a material's texture, or None if it has none. `means` keeps each
-    texture's mean once computed (every geom of its material asks; the scene's 512x512 floor
+    texture's mean once computed (every geom of its material asks; a 512x512 floor texture
     took 0.37 ms a pass, 3.5 ms as the float mean this replaced)."""
     texid = np.asarray(model.mat_texid[mat]).reshape(-1)
     textures = [int(t) for t in texid if int(t) >= 0]
