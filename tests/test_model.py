@@ -141,6 +141,8 @@ def test_scene_settings(scene: mujoco.MjModel) -> None:
     assert scene.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert scene.vis.global_.offwidth >= 640
     assert scene.vis.global_.offheight >= 480
+    # no textures: on llvmpipe the floor's cost a third of each video frame (assets/scene.xml)
+    assert scene.ntex == 0
 
 
 def _collide(model: mujoco.MjModel, g1: int, g2: int) -> bool:
