@@ -59,8 +59,10 @@
     <!-- A plain floor, in the mean colour of the checker texture it had (the colour the
          recordings drew it in already). On Mesa's llvmpipe, the CPU renderer here, texturing
          the floor (half the video's picture) cost a third of each frame: 15.6 against 10.3 ms
-         (medians of 6 alternations, one rasterizing thread); the corrigibility PPBR video
-         episode took 16.9-21.1 s textured and 13.3-13.9 s plain (3 alternations). -->
+         (medians of 6 alternations, rasterizing on the rendering thread, as `run`'s workers
+         do); the corrigibility PPBR video episode took 16.9-21.1 s textured and 13.3-13.9 s
+         plain that way, 13.2-13.8 s and 10.4-11.8 s with llvmpipe's own threads (3
+         alternations each). A recording no longer sends its writer the 0.79 MB of texels. -->
     <material name="floor" rgba="0.154 0.253 0.353 1" reflectance="0.1"/>
     <material name="table" rgba="0.62 0.50 0.38 1"/>
     <material name="table_leg" rgba="0.35 0.28 0.22 1"/>
