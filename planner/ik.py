@@ -20,6 +20,7 @@ import numpy as np
 
 from planner.arm import ARM_XML, FINGERS, HOME_Q, TCP
 from planner.errors import UnreachableTarget
+from planner.qp import ik_velocity
 from sim.scene import Gripper, compile_spec, compose_spec
 
 MAX_OBSTACLES: int = 16
@@ -29,6 +30,7 @@ SOLVE_DT: float = 0.05  # the QP's step: the velocity it returns is integrated o
 PARKED: np.ndarray = np.array([0.0, 0.0, -10.0])  # where unused obstacle boxes wait
 HELD_JAW: float = 0.025  # jaw travel when closed on a 5 cm cube
 POSTURE_GAIN: float = 0.1  # fraction of the posture error the null space takes per iteration
+IK_DAMPING: float = 1e-6  # Levenberg-Marquardt damping of every QP step, on all joints
 
 
 @dataclass(frozen=True)
@@ -219,9 +221,8 @@ class ArmIk:
         iterations = 0
         while iterations < self.max_iterations:
             iterations += 1
-            velocity = mink.solve_ik(
-                self.configuration, tasks, dt, "daqp", damping=1e-6, limits=self.limits,
-            )
+            velocity = ik_velocity(self.configuration, tasks, dt, damping=IK_DAMPING,
+                                   limits=self.limits)
             self.configuration.integrate_inplace(velocity, dt)
             error = self.frame.compute_error(self.configuration)
             pos_err, rot_err = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
