@@ -213,10 +213,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             print(f"{name:<18}{t['wall_s']:>9.2f}{t['ratio_to_bare']:>9.3f}"
                   f"{t['paired_ratio_median']:>9.3f}{1e3 * t['paired_extra_s_median']:>9.1f}"
                   f"{t['sim_s']:>8.1f}  {files}")
-        low, high = result["variants"]["recording"]["paired_ratio_quartiles"]
+        recording = result["variants"]["recording"]
+        low, high = recording["paired_ratio_quartiles"]
         print(f"recording: the middle half of its {len(runs['recording'])} pairs ran "
               f"{low:.3f}-{high:.3f}x their bare runs")
-        recording = result["variants"]["recording"]
         extra, cpu = recording["paired_extra_s_median"], recording["paired_extra_cpu_s_median"]
         print(f"recording: of its {1e3 * extra:+.1f} ms, {1e3 * cpu:+.1f} ms of CPU time in the "
               f"episode's process (the rest, {1e3 * (extra - cpu):+.1f} ms, waiting for its "
