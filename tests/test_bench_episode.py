@@ -26,6 +26,10 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         "video": [5.0, 9.0],  # over its round's median bare (0.95, 1.9): +4.05 and +7.1
         "recording+video": [6.0, 12.0],
     }
+    closes = {  # time outside the loop: the recording's pairs differ by 0.01, 0.03, 0, 0.004
+        "bare": [0.1, 0.1, 0.1, 0.1],
+        "recording": [0.11, 0.13, 0.1, 0.104],
+    }
     played: dict[str, int] = {name: 0 for name in walls}
     calls: list[str] = []
 
@@ -36,7 +40,8 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         else:
             wall = walls[name][played[name]]
             played[name] += 1
-        return {"wall_s": wall, "episode_loop_s": 0.0, "sim_s": 34.0, "bytes": {},
+        outside = 9.0 if i < 0 else closes.get(name, [0.5, 0.5])[played[name] - 1]
+        return {"wall_s": wall, "episode_loop_s": wall - outside, "sim_s": 34.0, "bytes": {},
                 "mj_step_s": 0.25 * wall, "cpu_s": cpus[name][played[name] - 1] if i >= 0 else 9.0}
 
     monkeypatch.setattr(bench, "_time_once", fake)
@@ -57,6 +62,8 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     # the CPU time's differences in the same pairs: median of 0.02, 0.05, 0.01, 0.0
     assert recording["paired_extra_cpu_s_median"] == pytest.approx(0.015)
     assert result["variants"]["video"]["paired_extra_cpu_s_median"] == pytest.approx(5.575)
+    # outside the loop, the same pairs' differences: median of 0.01, 0.03, 0.0, 0.004
+    assert recording["paired_outside_loop_s_median"] == pytest.approx(0.007)
     # the middle half of 1.0, 1.02, 1.05, 1.10 (quartiles inside the data's range)
     assert recording["paired_ratio_quartiles"] == pytest.approx([1.015, 1.0625])
     assert result["variants"]["video"]["paired_ratio_quartiles"] == pytest.approx([5.0, 5.0])
@@ -69,6 +76,7 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert "the middle half of its 4 pairs ran 1.015-1.062x their bare runs" in table
     assert "of its +45.0 ms, +15.0 ms of CPU time in the episode's process" in table
     assert "the rest, +30.0 ms, waiting" in table
+    assert "+7.0 ms of it outside the episode's loop" in table and "+38.0 ms in the loop" in table
     assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
 
 

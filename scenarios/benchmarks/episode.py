@@ -13,8 +13,9 @@ which a slow moment of the machine moves less (the recording's quartiles, printe
 table and `paired_ratio_quartiles` in the JSON, show how far the pairs spread); the "+ms"
 column is the median of the same pairs' differences, what the variant costs an episode; a line
 below the table splits the recording's into CPU time in the episode's process and the rest
-(`paired_extra_cpu_s_median` in the JSON). A wall time is the whole `run_episode` call, files
-closed.
+(`paired_extra_cpu_s_median` in the JSON), another into the time outside the episode's loop,
+mostly its file's close, and in it (`paired_outside_loop_s_median`). A wall time is the whole
+`run_episode` call, files closed.
 The video's speed is given as frames per wall second: simulated seconds × 30 fps over the video
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
@@ -148,7 +149,10 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
     and its calls, so this moves less with the machine's speed than the ratio does), and of
     their differences in the process's CPU time: the part of that cost spent computing in the
     episode's process; the rest is time it waited (for the recording's writer, in another
-    process) or the machine did not give it."""
+    process) or the machine did not give it; and of their differences in the time outside the
+    episode's loop (the whole call less the loop's `wall_seconds`: making the world and the
+    observers before it, closing the observers after it), for a recording mostly the wait for
+    its writer to finish the file."""
     references = _references(runs, bare)
 
     def paired(key: str) -> list[tuple[float, float]]:
@@ -163,7 +167,10 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
             "paired_ratio_quartiles": [q1, q3],
             "paired_extra_s_median": statistics.median(wall - ref for wall, ref in pairs),
             "paired_extra_cpu_s_median": statistics.median(
-                cpu - ref for cpu, ref in paired("cpu_s"))}
+                cpu - ref for cpu, ref in paired("cpu_s")),
+            "paired_outside_loop_s_median": statistics.median(
+                (wall - loop) - (ref_wall - ref_loop) for (wall, ref_wall), (loop, ref_loop)
+                in zip(pairs, paired("episode_loop_s"), strict=True))}
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -221,6 +228,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         print(f"recording: of its {1e3 * extra:+.1f} ms, {1e3 * cpu:+.1f} ms of CPU time in the "
               f"episode's process (the rest, {1e3 * (extra - cpu):+.1f} ms, waiting for its "
               "writer or not given the CPU)")
+        outside = recording["paired_outside_loop_s_median"]
+        print(f"recording: {1e3 * outside:+.1f} ms of it outside the episode's loop (its "
+              f"observer made before, its file closed after), {1e3 * (extra - outside):+.1f} ms "
+              "in the loop")
         ceiling = result["real_time_factor_mj_step"]
         share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
