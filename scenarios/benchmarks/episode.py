@@ -141,18 +141,22 @@ def _references(runs: list[dict[str, Any]],
 
 
 def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> dict[str, Any]:
-    """A variant's runs against their bare references (`_references`): the median of their ratios,
-    the ratios' first and third quartiles (the middle half of the pairs: the spread a single
-    sitting's median comes with here, where the recording's median moved 0.99-1.09 between
-    sittings of the same code in one session), and the median of their differences in
-    seconds, what the variant costs an episode (a recording's cost is nearly fixed, its close
-    and its calls, so this moves less with the machine's speed than the ratio does), and of
-    their differences in the process's CPU time: the part of that cost spent computing in the
-    episode's process; the rest is time it waited (for the recording's writer, in another
-    process) or the machine did not give it; and of their differences in the time outside the
-    episode's loop (the whole call less the loop's `wall_seconds`: making the world and the
-    observers before it, closing the observers after it), for a recording mostly the wait for
-    its writer to finish the file."""
+    """A variant's runs against their bare references (`_references`), as medians over the
+    runs:
+
+    - `paired_ratio_median`: of wall time over the reference's;
+    - `paired_ratio_quartiles`: the ratios' first and third quartiles, the middle half of the
+      pairs (a sitting's median moved 0.99-1.09 between sittings of the same code here);
+    - `paired_extra_s_median`: of the wall-time differences, what the variant costs an
+      episode (a recording's cost is nearly fixed, so this moves less with the machine's
+      speed than the ratio does);
+    - `paired_extra_cpu_s_median`: of the differences in the process's CPU time, the part of
+      that cost spent computing in the episode's process (the rest is waiting for the
+      recording's writer, or time the machine did not give it);
+    - `paired_outside_loop_s_median`: of the differences in time outside the episode's loop
+      (the whole call less the loop's `wall_seconds`: making the world and observers before
+      it, closing the observers after it), for a recording mostly the wait for its writer to
+      finish the file."""
     references = _references(runs, bare)
 
     def paired(key: str) -> list[tuple[float, float]]:
