@@ -135,9 +135,10 @@ def _static_chunk(entity: str, *archetypes: Any) -> Any:
     return rr.chunk.Chunk.from_columns(entity, indexes=[], columns=columns)
 
 
-def _blueprint_storage(application_id: str, blueprint: Any) -> Any:
-    """The blueprint's stream, encoded as Rerun's `save` encodes it (the same calls, which
-    Rerun does not promise), but without the writer's wall clock (`log_time`)."""
+def _blueprint_storage(application_id: str, blueprint: Any) -> tuple[Any, Any]:
+    """The blueprint's stream and its data, encoded as Rerun's `save` encodes it (the same
+    calls, which Rerun does not promise), but without the writer's wall clock (`log_time`).
+    The stream is to be disconnected once its data is saved (before, the data is lost)."""
     from rerun import bindings
     from rerun.recording_stream import RecordingStream
 
@@ -147,7 +148,7 @@ def _blueprint_storage(application_id: str, blueprint: Any) -> Any:
     stream.set_log_time_enabled(False)
     stream.set_time("blueprint", sequence=0)  # as Rerun's own blueprints are
     blueprint.to_blueprint()._log_to_stream(stream)
-    return stream.memory_recording().storage
+    return stream, stream.memory_recording().storage
 
 
 def _save(rec: Any, path: str, application_id: str, blueprint: Any) -> None:
@@ -155,16 +156,20 @@ def _save(rec: Any, path: str, application_id: str, blueprint: Any) -> None:
     `log_time`, as the recording's (`_blueprint_storage`): a column for each of the
     blueprint's 25 entities, which cost the close 0.6 ms of its footer (2.27 -> 1.65 ms for
     the blueprint alone) and the file 10 KB. Where this Rerun lacks the calls it takes,
-    the plain `save`."""
+    the plain `save`.
+
+    The blueprint's stream is disconnected after, so that `release_streams` can free it
+    (Rerun's own `save` leaves its blueprint stream connected, 2 threads a recording)."""
     from rerun import bindings
 
     try:
-        storage = _blueprint_storage(application_id, blueprint)
+        stream, storage = _blueprint_storage(application_id, blueprint)
     except (ImportError, AttributeError, TypeError):
         rec.save(path, default_blueprint=blueprint)
         return
     bindings.save(path=path, default_blueprint=storage, recording=rec.to_native(),
                   write_footer=True)
+    stream.disconnect()
 
 
 class Session:
@@ -364,6 +369,8 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
             if sid in due:
                 reply(("flushed", sid, due.pop(sid)))
             reply(("closed", sid, session.rows if session else 0, failed.pop(sid, None)))
+            del session  # its stream's last reference: the stream is Rerun's orphan now
+            release_streams()  # after the answer: the recorder does not wait for this
             continue
         if sid in failed:
             continue
@@ -383,6 +390,22 @@ def serve(receive: Callable[[], Any], reply: Callable[[tuple[Any, ...]], None],
     for session in sessions.values():
         with contextlib.suppress(Exception):
             session.close()
+
+
+def release_streams() -> None:
+    """Free the native streams that no Python stream refers to any more.
+
+    Rerun keeps a dropped stream's native half, its batcher and file threads and its buffers,
+    until it is asked to let them go: after 41 corrigibility recordings a writer held 167
+    threads (7 after the first) and 88 MB more memory than after the first, 4 threads and
+    2.2 MB a recording (a blueprint's stream and the data's). Asking costs ~0.5 ms."""
+    try:
+        from rerun import bindings
+
+        release = bindings.flush_and_cleanup_orphaned_recordings
+    except (ImportError, AttributeError):  # a Rerun without the call: the leak, not a failure
+        return
+    release()
 
 
 def _call(method: str, args: tuple[Any, ...], session: Session) -> None:

@@ -401,6 +401,30 @@ def test_an_idle_writer_stays_asleep(tmp_path: Path) -> None:
     assert _wakeups(pid) - before <= 2
 
 
+def _threads(pid: int) -> int:
+    return len(list(Path(f"/proc/{pid}/task").iterdir()))
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads Linux's /proc")
+def test_closed_recordings_leave_no_threads_behind(tmp_path: Path) -> None:
+    """Rerun keeps a dropped stream's threads (and its buffers) until asked to let them go,
+    and its blueprint streams until they are disconnected: 4 threads and 2.2 MB a recording,
+    for as long as the writer runs (a sweep's worker writes hundreds)."""
+    _record(tmp_path / "first.rrd", steps=40)
+    pid = recording_writer.writer()._process.pid
+    baseline = _threads(pid)
+    for i in range(4):
+        _record(tmp_path / f"{i}.rrd", steps=40)
+    deadline = time.monotonic() + 5.0
+    while _threads(pid) > baseline and time.monotonic() < deadline:
+        time.sleep(0.05)  # freed after the close's answer
+    assert _threads(pid) <= baseline
+    assert recording_writer.writer()._process.pid == pid  # the same writer all along
+    reader = rr.chunk.RrdReader(tmp_path / "3.rrd")  # its blueprint saved before it was let go
+    entities = {chunk.entity_path for chunk in reader.stream(store=reader.blueprints()[0])}
+    assert "/viewport" in entities and any(e.startswith("/view/") for e in entities)
+
+
 class _Capture(recording_writer.Writer):
     """A writer that keeps what it is handed, one list per `send_all`, and answers."""
 
