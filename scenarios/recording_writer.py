@@ -405,7 +405,8 @@ def release_streams() -> None:
         release = bindings.flush_and_cleanup_orphaned_recordings
     except (ImportError, AttributeError):  # a Rerun without the call: the leak, not a failure
         return
-    release()
+    with contextlib.suppress(Exception):  # nor may freeing fail the recordings still to come
+        release()
 
 
 def _call(method: str, args: tuple[Any, ...], session: Session) -> None:

@@ -425,6 +425,32 @@ def test_closed_recordings_leave_no_threads_behind(tmp_path: Path) -> None:
     assert "/viewport" in entities and any(e.startswith("/view/") for e in entities)
 
 
+def test_a_failure_to_free_streams_fails_no_recording(tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """Freeing the closed streams comes after the close's answer, and its failure reaches no
+    recording: the next one opens and closes as before."""
+    from rerun import bindings
+
+    calls: list[int] = []
+
+    def failing() -> None:
+        calls.append(1)
+        raise RuntimeError("cannot free")
+
+    monkeypatch.setattr(bindings, "flush_and_cleanup_orphaned_recordings", failing)
+    model = mujoco.MjModel.from_xml_string(TINY)
+    answers: list[tuple] = []
+    receive, waiting = _scripted(
+        [("open", 1, str(tmp_path / "a.rrd"), model, "t", None, (), None, None, False),
+         ("close", 1),
+         ("open", 2, str(tmp_path / "b.rrd"), model, "t", None, (), None, None, False),
+         ("close", 2)], [])
+    recording_writer.serve(receive, answers.append, waiting)
+    assert answers == [("closed", 1, 0, None), ("closed", 2, 0, None)]
+    assert calls == [1, 1]  # tried after each close
+    assert (tmp_path / "b.rrd").stat().st_size > 0
+
+
 class _Capture(recording_writer.Writer):
     """A writer that keeps what it is handed, one list per `send_all`, and answers."""
 
