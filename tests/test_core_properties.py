@@ -20,7 +20,6 @@ from ppbr.levels import (
     r3_policy,
     r3_posterior,
 )
-from ppbr.logspace import argmax_mask
 
 BETAS = st.sampled_from([0.0, 0.05, 0.7, 3.0, 40.0, 1e6, math.inf])
 CONVENTIONS = st.sampled_from(["paper", "consistent"])
@@ -162,10 +161,17 @@ def test_r1_finite_beta_h_converges_to_the_inf_path(game: AssistanceGame) -> Non
 
 
 def min_gap(values: np.ndarray) -> float:
-    """Smallest gap between the best value and a value outside the argmax tolerance set."""
+    """Smallest gap between a row's best value and a value below it by more than float noise.
+
+    Gaps inside the inf path's argmax tolerance count too, as steps of the regrets do in
+    `min_separation`: a finite β^H still resolves them (a Q^H2 of 3 beside 3 − 2.3e-10, from
+    a robot's e^{-24} chance of its worse reply, gave an error of 2.5e-11 β^H).
+    """
     best = values.max(axis=1, keepdims=True)
-    gaps = np.where(argmax_mask(values, axis=1), math.inf, best - values)
-    return float(gaps.min())
+    finite = np.where(np.isfinite(values), np.abs(values), 0.0)
+    noise = 64 * EPS * np.maximum(1.0, finite.max(axis=1, keepdims=True))
+    gaps = best - values
+    return float(np.where(gaps > noise, gaps, math.inf).min())
 
 
 def min_separation(values: np.ndarray, prior: np.ndarray) -> float:
@@ -186,6 +192,32 @@ def min_separation(values: np.ndarray, prior: np.ndarray) -> float:
         if steps.size:
             gaps.append(float(steps.min()))
     return min(gaps)
+
+
+def test_a_near_tie_the_inf_path_merges_is_no_separation() -> None:
+    """A game Hypothesis found: the robot's reply to h0 is worse with chance ~e^{-24}, so
+    Q^H2(g0, h0) = 3 − 2.3e-10 beside Q^H2(g0, h1) = 3. The inf path ties them; a finite β^H
+    resolves them, and its R3 posterior leaves the limit like 2.5e-11 β^H: the convergence
+    test must leave such games out (δ is that 2.3e-10 gap, not 1)."""
+    game = AssistanceGame(
+        goals=("g0", "g1"),
+        human_actions=("h0", "h1", "h2"),
+        robot_actions=(("r0", "r1"), ("r0",), ("r0",)),
+        q_team=np.array(
+            [
+                [[3.0, -3.0], [3.0, -math.inf], [0.0, -math.inf]],
+                [[0.0, 0.0], [1.0, -math.inf], [0.0, -math.inf]],
+            ]
+        ),
+        q_h0=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        prior=np.array([0.5, 0.5]),
+    )
+    values = h2_values(game, math.inf, 4.0, "paper")
+    assert 1e-10 < 3.0 - values[0, 0] < 1e-9
+    assert min_separation(values, game.prior) < 1e-9
+    limit = r3_posterior(game, math.inf, 4.0, "paper")
+    errors = [np.abs(r3_posterior(game, b, 4.0, "paper") - limit).max() for b in (1e3, 1e5)]
+    assert errors[1] > 50 * errors[0] > 0  # grows with β^H: no e^{-β^H δ} decay to test
 
 
 @SETTINGS
