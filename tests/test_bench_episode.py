@@ -30,6 +30,12 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         "bare": [0.1, 0.1, 0.1, 0.1],
         "recording": [0.11, 0.13, 0.1, 0.104],
     }
+    steals = {  # the host's steal time: the recording's pairs differ by 0.01, 0.03, 0.02, 0
+        "bare": [0.0, 0.01, 0.02, 0.0],
+        "recording": [0.01, 0.04, 0.04, 0.0],
+        "video": [0.1, 0.2],
+        "recording+video": [0.1, 0.2],
+    }
     played: dict[str, int] = {name: 0 for name in walls}
     calls: list[str] = []
 
@@ -42,7 +48,8 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
             played[name] += 1
         outside = 9.0 if i < 0 else closes.get(name, [0.5, 0.5])[played[name] - 1]
         return {"wall_s": wall, "episode_loop_s": wall - outside, "sim_s": 34.0, "bytes": {},
-                "mj_step_s": 0.25 * wall, "cpu_s": cpus[name][played[name] - 1] if i >= 0 else 9.0}
+                "mj_step_s": 0.25 * wall, "cpu_s": cpus[name][played[name] - 1] if i >= 0 else 9.0,
+                "steal_s": steals[name][played[name] - 1] if i >= 0 else 9.0}
 
     monkeypatch.setattr(bench, "_time_once", fake)
     monkeypatch.setattr(bench, "SHORT_PAIRS", 2)
@@ -78,6 +85,27 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert "the rest, +30.0 ms, waiting" in table
     assert "+7.0 ms of it outside the episode's loop" in table and "+38.0 ms in the loop" in table
     assert "mj_step alone: 136.0; the episode spends 25% of its wall time in it" in table
+    # the host's steal: the bare runs' median (0, 0, 0.01, 0.02), the pairs' differences' median
+    assert result["bare_steal_s_median"] == pytest.approx(0.005)
+    assert recording["paired_extra_steal_s_median"] == pytest.approx(0.015)
+    assert "host: withheld 5 ms of CPU time (steal, all CPUs) from a median bare run" in table
+    assert "+15 ms from the recording's runs against their bare runs" in table
+
+
+def test_without_steal_time_the_bench_says_nothing_of_the_host(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """Where the system reports no steal time, the figures are None and no host line is
+    printed (not a 0 that would say the host was idle)."""
+    def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
+        return {"wall_s": 1.0, "episode_loop_s": 0.9, "sim_s": 34.0, "bytes": {},
+                "mj_step_s": 0.25, "cpu_s": 1.0, "steal_s": None}
+
+    monkeypatch.setattr(bench, "_time_once", fake)
+    monkeypatch.setattr(bench, "SHORT_PAIRS", 1)
+    result = bench.run(argparse.Namespace(repeat=1, json=False))
+    assert result["bare_steal_s_median"] is None
+    assert result["variants"]["recording"]["paired_extra_steal_s_median"] is None
+    assert "host:" not in capsys.readouterr().out
 
 
 def test_the_physics_clock_reads_the_episode_s_time_in_mj_step() -> None:

@@ -20,6 +20,10 @@ The video's speed is given as frames per wall second: simulated seconds × 30 fp
 variant's wall time. Beside the bare real-time factor stands the same run's ceiling: simulated
 seconds over the time the fastest bare episode spent inside `mj_step` (MuJoCo's step timer).
 A loaded machine lowers both; the share between them says how much of the loop is physics.
+Each run also reads the host's steal time (`scenarios.benchmarks.host`): what the host of a
+virtual machine withheld from a median bare run, and from the recording's runs beyond their
+bare runs' (`bare_steal_s_median`, `paired_extra_steal_s_median`), says when the figures
+describe a busy host more than the code.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from scenarios.benchmarks.host import host_steal_s
 from scenarios.events import EpisodeEnded, EpisodeStarted
 
 VARIANTS: tuple[tuple[str, bool, bool], ...] = (
@@ -76,13 +81,17 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     rrd = out / f"{name}-{i}.rrd" if record else None
     mp4 = out / f"{name}-{i}.mp4" if video else None
     clock = PhysicsClock()
+    steal = host_steal_s()
     cpu, start = time.process_time(), time.perf_counter()
     result = run_episode(scenario, rrd_path=rrd, video_path=mp4, extra_observers=[clock])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    steal_after = host_steal_s()
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
             "sim_s": result.sim_seconds, "mj_step_s": clock.step_s,
+            "steal_s": (steal_after - steal if steal is not None and steal_after is not None
+                        else None),
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
@@ -156,7 +165,10 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
     - `paired_outside_loop_s_median`: of the differences in time outside the episode's loop
       (the whole call less the loop's `wall_seconds`: making the world and observers before
       it, closing the observers after it), for a recording mostly the wait for its writer to
-      finish the file."""
+      finish the file;
+    - `paired_extra_steal_s_median`: of the differences in the host's steal time over all
+      CPUs (`scenarios.benchmarks.host`), how much more time the host withheld from the
+      variant's runs than from their bare runs (None where the system does not say)."""
     references = _references(runs, bare)
 
     def paired(key: str) -> list[tuple[float, float]]:
@@ -164,6 +176,7 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 for run, reference in zip(runs, references, strict=True)]
 
     pairs = paired("wall_s")
+    stolen = all(r.get("steal_s") is not None for r in (*runs, *bare))
     ratios = [wall / reference for wall, reference in pairs]
     q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
                  else ratios * 3)
@@ -174,7 +187,17 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 cpu - ref for cpu, ref in paired("cpu_s")),
             "paired_outside_loop_s_median": statistics.median(
                 (wall - loop) - (ref_wall - ref_loop) for (wall, ref_wall), (loop, ref_loop)
-                in zip(pairs, paired("episode_loop_s"), strict=True))}
+                in zip(pairs, paired("episode_loop_s"), strict=True)),
+            "paired_extra_steal_s_median": statistics.median(
+                steal - ref for steal, ref in paired("steal_s")) if stolen else None}
+
+
+def _median_steal(runs: list[dict[str, Any]]) -> float | None:
+    """The median of the runs' steal time (None where any run has none)."""
+    steals: list[float] = [r["steal_s"] for r in runs if r.get("steal_s") is not None]
+    if not steals or len(steals) < len(runs):
+        return None
+    return statistics.median(steals)
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
@@ -203,6 +226,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         # The ceiling in the same run: the fastest bare run's time inside mj_step alone. The
         # machine's load moves both; their ratio, the loop's share in physics, moves less.
         "real_time_factor_mj_step": _mj_step_factor(timings["bare"]),
+        # what the host withheld from a median bare run: near 0 on a machine of its own
+        "bare_steal_s_median": _median_steal(runs["bare"]),
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
                    **_paired_summary(runs[name], runs["bare"])}
@@ -241,6 +266,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"
                  if ceiling else "")
         print(f"bare physics real-time factor: {result['real_time_factor_bare']:.1f}{share}")
+        bare_steal, extra_steal = (result["bare_steal_s_median"],
+                                   recording["paired_extra_steal_s_median"])
+        if bare_steal is not None and extra_steal is not None:
+            print(f"host: withheld {1e3 * bare_steal:.0f} ms of CPU time (steal, all CPUs) "
+                  f"from a median bare run, {1e3 * extra_steal:+.0f} ms from the recording's "
+                  "runs against their bare runs (where these are not near 0, the host was "
+                  "busy and the ratios say more about it than about the code)")
         print(f"video: {result['video_frames_per_wall_s']:.1f} frames ({FPS} fps of simulated "
               "time) per wall second")
     return result
