@@ -90,8 +90,8 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
             "sim_s": result.sim_seconds, "mj_step_s": clock.step_s,
-            "steal_s": (steal_after - steal if steal is not None and steal_after is not None
-                        else None),
+            "steal_s": (round(steal_after - steal, 6)  # clock ticks: no float residue
+                        if steal is not None and steal_after is not None else None),
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
