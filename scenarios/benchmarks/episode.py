@@ -176,7 +176,7 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 for run, reference in zip(runs, references, strict=True)]
 
     pairs = paired("wall_s")
-    stolen = all(r.get("steal_s") is not None for r in (*runs, *bare))
+    stolen = _steals([*runs, *bare]) is not None
     ratios = [wall / reference for wall, reference in pairs]
     q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
                  else ratios * 3)
@@ -192,12 +192,16 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 steal - ref for steal, ref in paired("steal_s")) if stolen else None}
 
 
+def _steals(runs: list[dict[str, Any]]) -> list[float] | None:
+    """The runs' steal times, or None where any run has none (the system does not say)."""
+    steals = [r.get("steal_s") for r in runs]
+    return None if None in steals else [float(s) for s in steals if s is not None]
+
+
 def _median_steal(runs: list[dict[str, Any]]) -> float | None:
     """The median of the runs' steal time (None where any run has none)."""
-    steals: list[float] = [r["steal_s"] for r in runs if r.get("steal_s") is not None]
-    if not steals or len(steals) < len(runs):
-        return None
-    return statistics.median(steals)
+    steals = _steals(runs)
+    return statistics.median(steals) if steals else None
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
