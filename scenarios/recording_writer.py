@@ -558,6 +558,11 @@ class Writer:
     def alive(self) -> bool:
         raise NotImplementedError
 
+    @property
+    def pid(self) -> int | None:
+        """The writer's process id, if it is a process of its own."""
+        return None
+
     def stop(self) -> None:
         raise NotImplementedError
 
@@ -681,6 +686,10 @@ class ProcessWriter(Writer):
     @property
     def alive(self) -> bool:
         return self._process.poll() is None
+
+    @property
+    def pid(self) -> int | None:
+        return self._process.pid
 
     def stop(self) -> None:
         """End the input: the writer closes its files and exits. Waits for it only while a

@@ -36,6 +36,10 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         "video": [0.1, 0.2],
         "recording+video": [0.1, 0.2],
     }
+    writer_cpus = {  # the writer process's CPU time in the recorded runs (clock ticks)
+        "recording": [0.08, 0.07, 0.1, 0.09],
+        "recording+video": [0.2, 0.3],
+    }
     played: dict[str, int] = {name: 0 for name in walls}
     calls: list[str] = []
 
@@ -49,7 +53,9 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
         outside = 9.0 if i < 0 else closes.get(name, [0.5, 0.5])[played[name] - 1]
         return {"wall_s": wall, "episode_loop_s": wall - outside, "sim_s": 34.0, "bytes": {},
                 "mj_step_s": 0.25 * wall, "cpu_s": cpus[name][played[name] - 1] if i >= 0 else 9.0,
-                "steal_s": steals[name][played[name] - 1] if i >= 0 else 9.0}
+                "steal_s": steals[name][played[name] - 1] if i >= 0 else 9.0,
+                "writer_cpu_s": writer_cpus[name][played[name] - 1] if name in writer_cpus
+                and i >= 0 else None}
 
     monkeypatch.setattr(bench, "_time_once", fake)
     monkeypatch.setattr(bench, "SHORT_PAIRS", 2)
@@ -90,6 +96,11 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert recording["paired_extra_steal_s_median"] == pytest.approx(0.015)
     assert "host: withheld 5 ms of CPU time (steal, all CPUs) from a median bare run" in table
     assert "+15 ms from the recording's runs against their bare runs" in table
+    # the writer's CPU time: the mean of the recorded runs', None where there is no writer
+    assert recording["writer_cpu_s_mean"] == pytest.approx(0.085)
+    assert result["variants"]["recording+video"]["writer_cpu_s_mean"] == pytest.approx(0.25)
+    assert result["variants"]["bare"]["writer_cpu_s_mean"] is None
+    assert "its writer process used 85 ms of CPU time a recording (the mean of 4 runs" in table
 
 
 def test_without_steal_time_the_bench_says_nothing_of_the_host(
@@ -105,7 +116,11 @@ def test_without_steal_time_the_bench_says_nothing_of_the_host(
     result = bench.run(argparse.Namespace(repeat=1, json=False))
     assert result["bare_steal_s_median"] is None
     assert result["variants"]["recording"]["paired_extra_steal_s_median"] is None
-    assert "host:" not in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "host:" not in out
+    # nor does a writer that is a thread of this process (no "writer_cpu_s") get a line
+    assert result["variants"]["recording"]["writer_cpu_s_mean"] is None
+    assert "its writer process" not in out
 
 
 def test_the_physics_clock_reads_the_episode_s_time_in_mj_step() -> None:

@@ -35,3 +35,36 @@ def test_this_machine_s_steal_time_grows_or_is_unreported() -> None:
         assert second is None
     else:
         assert 0.0 <= first <= second
+
+
+PID_STAT = ("4242 (python (rrd) writer) S 4200 4242 4200 0 -1 4194304 35513 0 12 0 "
+            "731 52 0 0 20 0 9 0 1234 567890 4321 18446744073709551615\n")
+
+
+def test_a_process_s_cpu_time_is_utime_and_stime_after_its_name() -> None:
+    """Fields 14 and 15, counted after the name's last parenthesis (the name holds some)."""
+    assert host.process_cpu_seconds(PID_STAT, 100.0) == pytest.approx(7.83)
+    assert host.process_cpu_seconds(PID_STAT, 1000.0) == pytest.approx(0.783)
+
+
+@pytest.mark.parametrize("text", [
+    "4242 (python) S 4200 4242",  # cut short
+    "4242 python S 4200 4242 4200 0 -1 4194304 35513 0 12 0 731 52 0 0",  # no name
+    "4242 (python) S 4200 4242 4200 0 -1 4194304 35513 0 12 0 x 52 0 0",  # not a number
+    "",
+])
+def test_no_process_line_is_none(text: str) -> None:
+    assert host.process_cpu_seconds(text, 100.0) is None
+
+
+def test_this_process_s_cpu_time_grows_or_is_unreported() -> None:
+    import os
+
+    first = host.process_cpu_s(os.getpid())
+    sum(i * i for i in range(200_000))  # some CPU time
+    second = host.process_cpu_s(os.getpid())
+    if first is None:
+        assert second is None
+    else:
+        assert second is not None and 0.0 < first <= second
+    assert host.process_cpu_s(2**22 + 1) is None  # above Linux's largest pid: no such process

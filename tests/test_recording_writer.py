@@ -62,6 +62,7 @@ def test_the_writer_is_a_process_of_its_own(tmp_path: Path) -> None:
     writer = recording_writer.writer()
     assert isinstance(writer, recording_writer.ProcessWriter)
     assert writer._process.pid != os.getpid() and writer.alive
+    assert writer.pid == writer._process.pid  # the process the bench reads the CPU time of
     assert _rows(tmp_path / "a.rrd")["/world/bodies/box"] > 50  # the falling box
 
 
@@ -71,6 +72,7 @@ def test_the_thread_writer_writes_the_same_file(tmp_path: Path,
     thread = recording_writer.ThreadWriter()
     monkeypatch.setattr(recording, "writer", lambda: thread)
     _record(tmp_path / "thread.rrd")
+    assert thread.pid is None  # no process of its own
     thread.stop()
     assert _rows(tmp_path / "thread.rrd") == _rows(tmp_path / "process.rrd")
 

@@ -23,7 +23,9 @@ A loaded machine lowers both; the share between them says how much of the loop i
 Each run also reads the host's steal time (`scenarios.benchmarks.host`): what the host of a
 virtual machine withheld from a median bare run, and from the recording's runs beyond their
 bare runs' (`bare_steal_s_median`, `paired_extra_steal_s_median`), says when the figures
-describe a busy host more than the code.
+describe a busy host more than the code. A recorded run also reads its writer process's CPU
+time (`writer_cpu_s_mean`): the work the recording does on another CPU, which the episode's own
+CPU time does not count.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from scenarios.benchmarks.host import host_steal_s
+from scenarios.benchmarks.host import host_steal_s, process_cpu_s
 from scenarios.events import EpisodeEnded, EpisodeStarted
 
 VARIANTS: tuple[tuple[str, bool, bool], ...] = (
@@ -81,18 +83,32 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     rrd = out / f"{name}-{i}.rrd" if record else None
     mp4 = out / f"{name}-{i}.mp4" if video else None
     clock = PhysicsClock()
+    writer_pid = _writer_pid() if record else None
+    writer_cpu = process_cpu_s(writer_pid) if writer_pid is not None else None
     steal = host_steal_s()
     cpu, start = time.process_time(), time.perf_counter()
     result = run_episode(scenario, rrd_path=rrd, video_path=mp4, extra_observers=[clock])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     steal_after = host_steal_s()
+    writer_after = (process_cpu_s(writer_pid) if writer_pid is not None
+                    and _writer_pid() == writer_pid else None)  # not a writer started since
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
             "sim_s": result.sim_seconds, "mj_step_s": clock.step_s,
             "steal_s": (round(steal_after - steal, 6)  # clock ticks: no float residue
                         if steal is not None and steal_after is not None else None),
+            "writer_cpu_s": (round(writer_after - writer_cpu, 6)
+                             if writer_cpu is not None and writer_after is not None else None),
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
+
+
+def _writer_pid() -> int | None:
+    """The recordings' writer process (started if it is not yet: a recorded episode starts
+    it anyway), or None where recordings are written on a thread of this process."""
+    from scenarios.recording_writer import writer
+
+    return writer().pid
 
 
 SHORT_PAIRS = 4
@@ -204,6 +220,15 @@ def _median_steal(runs: list[dict[str, Any]]) -> float | None:
     return statistics.median(steals) if steals else None
 
 
+def _mean_writer_cpu(runs: list[dict[str, Any]]) -> float | None:
+    """The mean of the runs' writer CPU time (a mean, not a median: each run's is counted in
+    clock ticks, 10 ms here, against ~80 ms a recording); None where any run has none."""
+    cpus = [r.get("writer_cpu_s") for r in runs]
+    if not cpus or None in cpus:
+        return None
+    return statistics.fmean(float(c) for c in cpus if c is not None)
+
+
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
     """Simulated seconds over the seconds spent in mj_step (None without MuJoCo's timer)."""
     step_s = timing.get("mj_step_s")
@@ -234,7 +259,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "bare_steal_s_median": _median_steal(runs["bare"]),
         "variants": {
             name: {**t, "ratio_to_bare": t["wall_s"] / bare,
-                   **_paired_summary(runs[name], runs["bare"])}
+                   **_paired_summary(runs[name], runs["bare"]),
+                   "writer_cpu_s_mean": _mean_writer_cpu(runs[name])}
             for name, t in timings.items()
         },
     }
@@ -265,6 +291,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         print(f"recording: {1e3 * outside:+.1f} ms of it outside the episode's loop (its "
               f"observer made before, its file closed after), {1e3 * (extra - outside):+.1f} ms "
               "in the loop")
+        writer_cpu = recording["writer_cpu_s_mean"]
+        if writer_cpu is not None:
+            print(f"recording: its writer process used {1e3 * writer_cpu:.0f} ms of CPU time a "
+                  f"recording (the mean of {len(runs['recording'])} runs; on another CPU where "
+                  "there is one), beside the CPU time in the episode's process above")
         ceiling = result["real_time_factor_mj_step"]
         share = (f" (mj_step alone: {ceiling:.1f}; the episode spends "
                  f"{100 * result['real_time_factor_bare'] / ceiling:.0f}% of its wall time in it)"

@@ -1,5 +1,9 @@
-"""What the host withheld: steal time, the CPU time a virtual machine's host ran something
-else while this machine's CPUs wanted to run (Linux's `/proc/stat`, its 8th number per CPU).
+"""What the host withheld, and what a process used.
+
+Steal time is the CPU time a virtual machine's host ran something else while this machine's
+CPUs wanted to run (Linux's `/proc/stat`, its 8th number per CPU). A process's CPU time
+(`/proc/PID/stat`) counts all its threads, those that ended too: a recording's writer starts
+and ends Rerun's threads with each file.
 
 On a shared virtual machine, work on one CPU can cost another: here, with the episode's thread
 held to one CPU, a bare episode beside a process that worked 2 ms of every 10 on the other CPU
@@ -13,9 +17,13 @@ import os
 from pathlib import Path
 
 PROC_STAT = Path("/proc/stat")
+PROC_PID_STAT = "/proc/{pid}/stat"
 STEAL_FIELD = 8
 """The steal column's place on a `cpu` line (after the name: user nice system idle iowait
 irq softirq steal)."""
+UTIME_FIELD = 11
+"""`utime`'s place after a `/proc/PID/stat` line's command name (field 14 of the line; `stime`
+follows)."""
 
 
 def steal_seconds(stat_text: str, ticks_per_second: float) -> float | None:
@@ -42,3 +50,29 @@ def host_steal_s() -> float | None:
     except (OSError, ValueError, AttributeError):
         return None
     return steal_seconds(text, ticks)
+
+
+def process_cpu_seconds(stat_text: str, ticks_per_second: float) -> float | None:
+    """A process's user and system CPU time so far, all its threads, from its
+    `/proc/PID/stat` text, in seconds; None if the text is not such a line. The fields are
+    counted after the command name's closing parenthesis: the name may hold spaces and
+    parentheses itself."""
+    _, closing, rest = stat_text.rpartition(")")
+    fields = rest.split()
+    if not closing or len(fields) <= UTIME_FIELD + 1:
+        return None
+    try:
+        return (int(fields[UTIME_FIELD]) + int(fields[UTIME_FIELD + 1])) / ticks_per_second
+    except ValueError:
+        return None
+
+
+def process_cpu_s(pid: int) -> float | None:
+    """The CPU time process `pid` has used so far (seconds, in clock ticks: 10 ms here), or
+    None where it is gone or the system does not say."""
+    try:
+        text = Path(PROC_PID_STAT.format(pid=pid)).read_text()
+        ticks = float(os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, AttributeError):
+        return None
+    return process_cpu_seconds(text, ticks)
