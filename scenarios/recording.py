@@ -124,15 +124,15 @@ class Recorder:
         self._send(("open", self._sid, str(self.path), SceneModel.of(model).fields(),
                     application_id, recording_id, self._goals, true_goal, scene_eye, camera))
 
-    def _send(self, message: tuple[Any, ...]) -> None:
-        """Hand a message to the writer, after the logs waiting for one, in one write (raises
+    def _send(self, *messages: tuple[Any, ...]) -> None:
+        """Hand messages to the writer, after the logs waiting for one, in one write (raises
         WriterError, a RuntimeError, if it exited; its failures come back at the next
-        checkpoint or `close`: looking for them on every message cost a syscall each)."""
+        checkpoint or `close`: looking for them on every message cost a syscall each). Each
+        write that wakes the writer cost the episode 0.1-0.4 ms of CPU here."""
         if self._pending:
             logs, self._pending = self._pending, []
-            self._writer.send_all([("logs", self._sid, logs), message])
-        else:
-            self._writer.send(message)
+            messages = (("logs", self._sid, logs), *messages)
+        self._writer.send_all(messages)
 
     # -- sampled body poses ---------------------------------------------------------------
     @property
@@ -179,17 +179,24 @@ class Recorder:
     def flush(self) -> None:
         """Send the buffered samples to the writer (which works out the poses and makes one
         ``send_columns`` per body that moved)."""
+        batch = self._batch()
+        if batch:
+            self._send(*batch)
+
+    def _batch(self) -> tuple[tuple[Any, ...], ...]:
+        """The buffered samples as a "poses" message (none if none are buffered), to be sent
+        before the next sample is taken; sampling goes on into the next buffers."""
         rows = self._buffered
         if rows == 0:
-            return
+            return ()
         self._buffered = 0
         self._sent += rows
         if self._filling is not None:  # the writer reads the slot where it lies
-            self._send(("poses", self._sid, self._filling.send(rows)))
-        else:
-            # the rows go to the writer straight from these buffers
-            self._send(("poses", self._sid, self._rows_of[:rows], self._times[:rows]))
+            message: tuple[Any, ...] = ("poses", self._sid, self._filling.send(rows))
+        else:  # the rows go to the writer straight from these buffers
+            message = ("poses", self._sid, self._rows_of[:rows], self._times[:rows])
         self._fill_next()
+        return (message,)
 
     def _fill_next(self) -> None:
         """Sample into a slot the writer is done with, else into our own buffers (never
@@ -208,9 +215,8 @@ class Recorder:
         everything it was sent.) Rerun's own non-blocking flush is not enough: its file
         writer keeps data buffered."""
         self._await_checkpoint()
-        self.flush()
-        self._checkpoints += 1
-        self._send(("flush", self._sid, self._checkpoints))
+        self._checkpoints += 1  # the samples, the logs and the checkpoint in one write
+        self._send(*self._batch(), ("flush", self._sid, self._checkpoints))
         if wait:
             self._await_checkpoint()
 
@@ -316,11 +322,12 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
+        batch: tuple[tuple[Any, ...], ...] = ()
         try:
-            self.flush()
+            batch = self._batch()
         finally:
-            try:
-                self._send(("close", self._sid))
+            try:  # the last samples, the logs and the close in one write
+                self._send(*batch, ("close", self._sid))
                 answer = self._writer.wait(self._sid, lambda a: a[0] == "closed",
                                            CLOSE_TIMEOUT_S)
             except WriterError as exc:

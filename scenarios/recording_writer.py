@@ -24,6 +24,7 @@ import mmap
 import multiprocessing
 import multiprocessing.connection
 import os
+import pickle
 import queue
 import signal
 import struct
@@ -33,7 +34,6 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from functools import partial
-from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 import numpy as np
@@ -650,11 +650,14 @@ class ProcessWriter(Writer):
 
     def _put_all(self, messages: Sequence[tuple[Any, ...]]) -> None:
         """Every frame of every message in one `writev`, framed as `Connection.send_bytes`
-        frames them (the writer reads them with `recv` and `recv_bytes`)."""
+        frames them (the writer reads them with `recv` and `recv_bytes`). Heads are plain
+        pickles (`recv` unpickles any): they hold no handles that need multiprocessing's
+        pickler, whose every call builds a pickler with copies of its tables (a small
+        message's pickle cost 97 us of CPU after a pause, plain `pickle.dumps` 40 us)."""
         parts: list[Any] = []
         for message in messages:
             head, arrays = _without_arrays(message)
-            for frame in (ForkingPickler.dumps(head),
+            for frame in (pickle.dumps(head, pickle.HIGHEST_PROTOCOL),
                           *(a.reshape(-1).view(np.uint8).data for a in arrays)):  # empty too
                 parts += [struct.pack("!i", len(frame)), frame]
         views = [memoryview(p).cast("B") for p in parts]

@@ -479,8 +479,9 @@ class _Capture(recording_writer.Writer):
 
 
 def test_logs_go_with_the_next_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Logs wait for the next pose batch, checkpoint or close and go in the same write; a
-    camera image goes at once (its buffer is the video's, reused for the next frame)."""
+    """Logs wait for the next pose batch, checkpoint or close and go in the same write, as
+    do the samples a checkpoint or close sends; a camera image goes at once (its buffer is
+    the video's, reused for the next frame)."""
     capture = _Capture()
     monkeypatch.setattr(recording, "writer", lambda: capture)
     model = mujoco.MjModel.from_xml_string(TINY)
@@ -497,9 +498,21 @@ def test_logs_go_with_the_next_message(tmp_path: Path, monkeypatch: pytest.Monke
     assert poses[0] == "poses"
     rec.log_image(np.zeros((4, 4, 3), np.uint8))
     assert [m[0] for m in capture.writes[-1]] == ["logs"]
+    # a checkpoint's samples, the logs before it and the checkpoint: one write
+    mujoco.mj_step(model, data)
+    rec.record_pose(data)
+    rec.log_event("turn done")
+    rec.checkpoint()
+    assert [m[0] for m in capture.writes[-1]] == ["logs", "poses", "flush"]
+    assert len(capture.writes[-1][1][2]) == 1  # the one sample since the last batch
+    rec.checkpoint()  # nothing new: the checkpoint alone
+    assert [m[0] for m in capture.writes[-1]] == ["flush"]
+    mujoco.mj_step(model, data)
+    rec.record_pose(data)
     rec.log_event("last")
     rec.close()
-    assert [m[0] for m in capture.writes[-1]] == ["logs", "close"]
+    assert [m[0] for m in capture.writes[-1]] == ["logs", "poses", "close"]
+    assert rec.sample_count == 6
 
 
 def test_messages_in_one_write_read_back_in_order() -> None:
