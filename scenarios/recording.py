@@ -215,8 +215,9 @@ class Recorder:
         everything it was sent.) Rerun's own non-blocking flush is not enough: its file
         writer keeps data buffered."""
         self._await_checkpoint()
-        self._checkpoints += 1  # the samples, the logs and the checkpoint in one write
-        self._send(*self._batch(), ("flush", self._sid, self._checkpoints))
+        n = self._checkpoints + 1  # the samples, the logs and the checkpoint in one write
+        self._send(*self._batch(), ("flush", self._sid, n))
+        self._checkpoints = n  # sent: an answer is due
         if wait:
             self._await_checkpoint()
 
