@@ -323,20 +323,15 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        batch: tuple[tuple[Any, ...], ...] = ()
-        try:
-            batch = self._batch()
+        try:  # the last samples, the logs and the close in one write
+            self._send(*self._batch(), ("close", self._sid))
+            answer = self._writer.wait(self._sid, lambda a: a[0] == "closed", CLOSE_TIMEOUT_S)
+        except WriterError as exc:
+            raise RuntimeError(f"the recording of {self.path} failed: {exc}") from exc
         finally:
-            try:  # the last samples, the logs and the close in one write
-                self._send(*batch, ("close", self._sid))
-                answer = self._writer.wait(self._sid, lambda a: a[0] == "closed",
-                                           CLOSE_TIMEOUT_S)
-            except WriterError as exc:
-                raise RuntimeError(f"the recording of {self.path} failed: {exc}") from exc
-            finally:
-                self._writer.forget(self._sid)
-                if self._slots is not None:  # read by now, or the writer is gone
-                    self._writer.give_slots(self._slots)
+            self._writer.forget(self._sid)
+            if self._slots is not None:  # read by now, or the writer is gone
+                self._writer.give_slots(self._slots)
         error = answer[3] if answer[0] == "closed" else answer[2]
         if answer[0] == "closed":
             self._rows = int(answer[2])
