@@ -83,15 +83,15 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
     rrd = out / f"{name}-{i}.rrd" if record else None
     mp4 = out / f"{name}-{i}.mp4" if video else None
     clock = PhysicsClock()
-    writer_pid = _writer_pid() if record else None
-    writer_cpu = process_cpu_s(writer_pid) if writer_pid is not None else None
+    writer = _process_writer() if record else None
+    writer_cpu = process_cpu_s(writer.pid) if writer is not None and writer.pid else None
     steal = host_steal_s()
     cpu, start = time.process_time(), time.perf_counter()
     result = run_episode(scenario, rrd_path=rrd, video_path=mp4, extra_observers=[clock])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     steal_after = host_steal_s()
-    writer_after = (process_cpu_s(writer_pid) if writer_pid is not None
-                    and _writer_pid() == writer_pid else None)  # not a writer started since
+    writer_after = (process_cpu_s(writer.pid) if writer is not None and writer.pid
+                    and writer.alive else None)  # the same writer: not one started since
     if result.status != "ok":
         raise BenchmarkError(f"{name} episode ended with {result.status}: {result.error}")
     return {"wall_s": wall, "cpu_s": cpu, "episode_loop_s": result.wall_seconds,
@@ -103,12 +103,12 @@ def _time_once(name: str, record: bool, video: bool, i: int, out: Path) -> dict[
             "bytes": {k: Path(p).stat().st_size for k, p in result.files.items()}}
 
 
-def _writer_pid() -> int | None:
-    """The recordings' writer process (started if it is not yet: a recorded episode starts
-    it anyway), or None where recordings are written on a thread of this process."""
+def _process_writer() -> Any:
+    """The recordings' writer (started if it is not yet: a recorded episode starts it anyway);
+    its `pid` is None where recordings are written on a thread of this process."""
     from scenarios.recording_writer import writer
 
-    return writer().pid
+    return writer()
 
 
 SHORT_PAIRS = 4
@@ -192,7 +192,7 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 for run, reference in zip(runs, references, strict=True)]
 
     pairs = paired("wall_s")
-    stolen = _steals([*runs, *bare]) is not None
+    stolen = _every([*runs, *bare], "steal_s") is not None
     ratios = [wall / reference for wall, reference in pairs]
     q1, _, q3 = (statistics.quantiles(ratios, n=4, method="inclusive") if len(ratios) > 1
                  else ratios * 3)
@@ -208,25 +208,24 @@ def _paired_summary(runs: list[dict[str, Any]], bare: list[dict[str, Any]]) -> d
                 steal - ref for steal, ref in paired("steal_s")) if stolen else None}
 
 
-def _steals(runs: list[dict[str, Any]]) -> list[float] | None:
-    """The runs' steal times, or None where any run has none (the system does not say)."""
-    steals = [r.get("steal_s") for r in runs]
-    return None if None in steals else [float(s) for s in steals if s is not None]
+def _every(runs: list[dict[str, Any]], key: str) -> list[float] | None:
+    """Every run's `key`, or None where any run has none (the system does not say, or the
+    run had no writer)."""
+    values = [r.get(key) for r in runs]
+    return None if None in values else [float(v) for v in values if v is not None]
 
 
 def _median_steal(runs: list[dict[str, Any]]) -> float | None:
     """The median of the runs' steal time (None where any run has none)."""
-    steals = _steals(runs)
+    steals = _every(runs, "steal_s")
     return statistics.median(steals) if steals else None
 
 
 def _mean_writer_cpu(runs: list[dict[str, Any]]) -> float | None:
     """The mean of the runs' writer CPU time (a mean, not a median: each run's is counted in
     clock ticks, 10 ms here, against ~80 ms a recording); None where any run has none."""
-    cpus = [r.get("writer_cpu_s") for r in runs]
-    if not cpus or None in cpus:
-        return None
-    return statistics.fmean(float(c) for c in cpus if c is not None)
+    cpus = _every(runs, "writer_cpu_s")
+    return statistics.fmean(cpus) if cpus else None
 
 
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:

@@ -14,6 +14,7 @@ taken while the host withholds time say more about the host than about the code.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 PROC_STAT = Path("/proc/stat")
@@ -41,15 +42,21 @@ def steal_seconds(stat_text: str, ticks_per_second: float) -> float | None:
     return None
 
 
-def host_steal_s() -> float | None:
-    """This machine's steal time so far (seconds, all CPUs, in clock ticks: 10 ms here), or
-    None where the system does not report it."""
+def _read_in_ticks(path: Path, parse: Callable[[str, float], float | None]) -> float | None:
+    """`parse` of a `/proc` file's text and the clock ticks per second, or None where the file
+    or the tick rate cannot be read."""
     try:
-        text = PROC_STAT.read_text()
+        text = path.read_text()
         ticks = float(os.sysconf("SC_CLK_TCK"))
     except (OSError, ValueError, AttributeError):
         return None
-    return steal_seconds(text, ticks)
+    return parse(text, ticks)
+
+
+def host_steal_s() -> float | None:
+    """This machine's steal time so far (seconds, all CPUs, in clock ticks: 10 ms here), or
+    None where the system does not report it."""
+    return _read_in_ticks(PROC_STAT, steal_seconds)
 
 
 def process_cpu_seconds(stat_text: str, ticks_per_second: float) -> float | None:
@@ -70,9 +77,4 @@ def process_cpu_seconds(stat_text: str, ticks_per_second: float) -> float | None
 def process_cpu_s(pid: int) -> float | None:
     """The CPU time process `pid` has used so far (seconds, in clock ticks: 10 ms here), or
     None where it is gone or the system does not say."""
-    try:
-        text = Path(PROC_PID_STAT.format(pid=pid)).read_text()
-        ticks = float(os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, AttributeError):
-        return None
-    return process_cpu_seconds(text, ticks)
+    return _read_in_ticks(Path(PROC_PID_STAT.format(pid=pid)), process_cpu_seconds)
