@@ -101,6 +101,18 @@ def test_rounds_after_an_untimed_warm_up(monkeypatch: pytest.MonkeyPatch,
     assert result["variants"]["recording+video"]["writer_cpu_s_mean"] == pytest.approx(0.25)
     assert result["variants"]["bare"]["writer_cpu_s_mean"] is None
     assert "its writer process used 85 ms of CPU time a recording (the mean of 4 runs" in table
+    # the targets: the paired median 1.035 <= 1.05; no .rrd in the made-up runs; RTF 34 < 90;
+    # video 34 s x 30 fps over its fastest 5.5 s = 185.5 frames a second >= 60
+    targets = result["targets"]
+    assert targets["recording_paired_ratio"] == {"value": pytest.approx(1.035), "limit": 1.05,
+                                                 "at_most": True, "met": True}
+    assert targets["rrd_mb"]["value"] is None and targets["rrd_mb"]["met"] is None
+    assert targets["real_time_factor_bare"]["met"] is False
+    assert targets["video_frames_per_wall_s"]["value"] == pytest.approx(34.0 * 30 / 5.5)
+    assert targets["video_frames_per_wall_s"]["met"] is True
+    assert ("targets: recording over bare (paired median) <= 1.05x: 1.035x, met; the "
+            "recording's .rrd <= 2 MB: no figure; bare real-time factor (fastest run) >= 90: "
+            "34.0, missed; video frames per wall second >= 60: 185.5, met") in table
 
 
 def test_without_steal_time_the_bench_says_nothing_of_the_host(
@@ -140,3 +152,19 @@ def test_the_physics_clock_reads_the_episode_s_time_in_mj_step() -> None:
 
     assert played(timed.steps) == played(plain.steps)
     assert timed.sim_seconds == plain.sim_seconds
+
+
+def test_a_target_is_missed_by_a_figure_beyond_its_limit() -> None:
+    """At the limit is met, beyond it missed, each way round; the .rrd counts in MB."""
+    def result(ratio: float, rrd_bytes: int, rtf: float, fps: float) -> dict[str, Any]:
+        return {"variants": {"recording": {"paired_ratio_median": ratio,
+                                           "bytes": {"rrd": rrd_bytes}}},
+                "real_time_factor_bare": rtf, "video_frames_per_wall_s": fps}
+
+    met = bench._targets(result(1.05, 2_000_000, 90.0, 60.0))
+    assert all(entry["met"] is True for entry in met.values())
+    missed = bench._targets(result(1.0501, 2_000_001, 89.9, 59.9))
+    assert all(entry["met"] is False for entry in missed.values())
+    assert missed["rrd_mb"]["value"] == pytest.approx(2.000001)
+    line = bench._targets_line(missed)
+    assert "1.050x, missed" in line and "2.00 MB, missed" in line and "89.9, missed" in line

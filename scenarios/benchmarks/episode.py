@@ -25,7 +25,8 @@ virtual machine withheld from a median bare run, and from the recording's runs b
 bare runs' (`bare_steal_s_median`, `paired_extra_steal_s_median`), says when the figures
 describe a busy host more than the code. A recorded run also reads its writer process's CPU
 time (`writer_cpu_s_mean`): the work the recording does on another CPU, which the episode's own
-CPU time does not count.
+CPU time does not count. The last line holds the figures against their targets (`TARGETS`,
+`targets` in the JSON): each figure, its limit and whether it was met.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ import argparse
 import statistics
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -228,6 +230,67 @@ def _mean_writer_cpu(runs: list[dict[str, Any]]) -> float | None:
     return statistics.fmean(cpus) if cpus else None
 
 
+@dataclass(frozen=True)
+class Target:
+    """A figure the benchmark is held to: `key` in the result (`_figure`), at most or at least
+    `limit`."""
+
+    key: str
+    label: str
+    at_most: bool
+    limit: float
+    unit: str = ""
+    digits: int = 1  # of the figure as printed
+
+
+TARGETS: tuple[Target, ...] = (
+    Target("recording_paired_ratio", "recording over bare (paired median)", True, 1.05, "x", 3),
+    Target("rrd_mb", "the recording's .rrd", True, 2.0, " MB", 2),
+    Target("real_time_factor_bare", "bare real-time factor (fastest run)", False, 90.0),
+    Target("video_frames_per_wall_s", "video frames per wall second", False, 60.0),
+)
+"""The targets set for the recorded, bare and video episode: the recording's paired median,
+not its fastest run over the fastest bare, because a sitting's fastest runs can come from a
+moment the host sped up (a recorded run beating every bare run)."""
+
+
+def _figure(result: dict[str, Any], key: str) -> float | None:
+    """The figure a target's `key` names, from the result (None where the run lacks it)."""
+    recording = result["variants"]["recording"]
+    if key == "recording_paired_ratio":
+        return float(recording["paired_ratio_median"])
+    if key == "rrd_mb":
+        size = recording["bytes"].get("rrd")
+        return None if size is None else size / 1e6
+    value = result.get(key)
+    return None if value is None else float(value)
+
+
+def _targets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each target's figure, limit and whether the figure meets it (None: no figure)."""
+    checked = {}
+    for target in TARGETS:
+        value = _figure(result, target.key)
+        met = None if value is None else (value <= target.limit if target.at_most
+                                          else value >= target.limit)
+        checked[target.key] = {"value": value, "limit": target.limit,
+                               "at_most": target.at_most, "met": met}
+    return checked
+
+
+def _targets_line(checked: dict[str, dict[str, Any]]) -> str:
+    """One line: each target, its figure and whether it was met."""
+    parts = []
+    for target in TARGETS:
+        entry = checked[target.key]
+        sign = "<=" if target.at_most else ">="
+        figure = ("no figure" if entry["value"] is None else
+                  f"{entry['value']:.{target.digits}f}{target.unit}")
+        verdict = "" if entry["met"] is None else ", met" if entry["met"] else ", missed"
+        parts.append(f"{target.label} {sign} {target.limit:g}{target.unit}: {figure}{verdict}")
+    return "targets: " + "; ".join(parts)
+
+
 def _mj_step_factor(timing: dict[str, Any]) -> float | None:
     """Simulated seconds over the seconds spent in mj_step (None without MuJoCo's timer)."""
     step_s = timing.get("mj_step_s")
@@ -267,6 +330,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
     video_wall = timings["video"]["wall_s"]
     result["video_frames_per_wall_s"] = timings["video"]["sim_s"] * FPS / video_wall
+    result["targets"] = _targets(result)
     if not getattr(args, "json", False):
         print(f"episode benchmark: {result['scenario']}, {repeat} round(s) of "
               f"{SHORT_PAIRS} bare-and-recording pairs and each video variant once; the "
@@ -309,4 +373,5 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                   "busy and the ratios say more about it than about the code)")
         print(f"video: {result['video_frames_per_wall_s']:.1f} frames ({FPS} fps of simulated "
               "time) per wall second")
+        print(_targets_line(result["targets"]))
     return result
