@@ -69,11 +69,6 @@ FLOOR_HALF_M = 1.2
 _PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
 
 
-
-# mjtGeom values (stable across MuJoCo 3.x/4.x).
-_PLANE, _HFIELD, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = range(8)
-
-
 SCENE_ARRAYS = (
     "body_parentid", "body_weldid", "body_mocapid", "body_pos", "body_quat",
     "body_jntadr", "body_jntnum", "jnt_type", "jnt_qposadr", "jnt_pos", "jnt_axis", "qpos0",
