@@ -385,6 +385,12 @@ def _merged_mesh(shapes: Sequence[GeomShape]) -> Any:
     )
 
 
+def body_frame(name: str) -> str:
+    """The named coordinate frame of a moving body (Rerun's `CoordinateFrame`): its geoms are
+    drawn in it, and the body's poses set it, all on the one `BODIES` entity (`child_frame`)."""
+    return name
+
+
 def moving_bodies(model: Any) -> list[int]:
     """Bodies whose pose can change: not welded to the world, mocap, or below a mocap body."""
     moving = []

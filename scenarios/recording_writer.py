@@ -54,6 +54,7 @@ from scenarios.recording_scene import (
     WORLD,
     SceneModel,
     belief_color,
+    body_frame,
     body_shapes,
     default_blueprint,
     moving_bodies,
@@ -187,13 +188,14 @@ class Session:
         self.goals, self.true_goal = tuple(goals), true_goal
         self.bodies = moving_bodies(model)
         self._columns = np.asarray(self.bodies, dtype=np.intp)  # of a batch's every-body rows
-        self.entities = [f"{BODIES}/{name_of(model, 'body', b)}" for b in self.bodies]
+        self.frames = [body_frame(name_of(model, "body", b)) for b in self.bodies]
+        self._frame_array: Any = None  # the frames as an Arrow array, made at the first batch
         scene = model if isinstance(model, SceneModel) else SceneModel.of(model)
         self._digest = scene.digest()
         self.kinematics = _kept(_KINEMATICS, self._digest, lambda: Kinematics(model))
         self.last_cells = np.full((len(self.bodies), 7), np.nan)  # NaN: unlike any sample
         self.rows = 0
-        self._pose_descriptors: tuple[Any, Any] | None = None
+        self._pose_descriptors: tuple[Any, Any, Any] | None = None
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id,
                                       batcher_config=rr.ChunkBatcherConfig(
                                           flush_tick=BATCHER_TICK_S))
@@ -210,9 +212,9 @@ class Session:
         self.rr.send_chunks(chunks, recording=self.rec)
 
     def _static_chunks(self) -> list[Any]:
-        """The world's axes, the geoms in their bodies' frames, the poses of the bodies that
-        never move, the symbolic view's and the status panel's styles, and the belief series'
-        styles."""
+        """The world's axes, the geoms in their bodies' frames (a moving body's named: its
+        poses set that frame), the poses of the bodies that never move, the symbolic view's and
+        the status panel's styles, and the belief series' styles."""
         rr, model = self.rr, self.model
         chunks = [_static_chunk(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP)]
         drawn = {shapes.body: shapes for shapes in body_shapes(model)}
@@ -223,6 +225,9 @@ class Session:
             if 0 < body and body not in moving:  # its pose: model poses composed upwards
                 pos, quat = static_world_pose(model, body)
                 archetypes = (rr.Transform3D(translation=pos, quaternion=quat), *archetypes)
+            elif body in moving:
+                frame = body_frame(name_of(model, "body", body))
+                archetypes = (rr.CoordinateFrame(frame=frame), *archetypes)
             if archetypes:
                 chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
                                             *archetypes))
@@ -263,47 +268,53 @@ class Session:
         self.poses(pos, quat, times)
 
     def poses(self, pos: np.ndarray, quat: np.ndarray, times: np.ndarray) -> None:
-        """A batch of body poses (rows, every body, 3 | 4): one ``send_columns`` per moving
-        body that moved in it.
+        """A batch of body poses (rows, every body, 3 | 4): one ``send_columns`` on `BODIES`,
+        a row for each body that moved at each sample, in time order, its `child_frame` the
+        body's frame (`body_frame`).
 
-        The Arrow columns are built once for the whole batch, body after body, and each body
-        sends its slice of them (zero-copy): a send of 240 rows built through
-        ``Transform3D.columns`` and ``TimeColumn`` cost 0.25-0.37 ms, Rerun's own part 0.06.
+        One chunk a batch, not one per moving body: over corrigibility episodes (six
+        alternating rounds of 8) the writer's CPU went from 65 to 55 ms a recording, the file
+        from 1,072 to 920 KB (its footer lists every chunk and every entity's columns), and
+        the episode's wait for the close from 9.4 to 7.7 ms. The Arrow columns are built here
+        and handed to Rerun as they are (`_Prebuilt`).
         """
         import pyarrow as pa  # here, not at the top: the recorders' process never needs it
 
         pos, quat = pos[:, self._columns], quat[:, self._columns]
         moved = self.moved(pos, quat)
-        bodies, samples = np.nonzero(moved.T)  # body-major: each body's samples contiguous
+        # sample-major: rows in time order (body-major, the same batch cost the replay's
+        # writer 10 ms more CPU a recording, 35.3 against 25.5 ms in its pose batches)
+        samples, bodies = np.nonzero(moved)
         count = len(samples)
         self.rows += count
         if count == 0:
             return
-        translation, quaternion = self._descriptors()
-        bounds = [0, *(np.flatnonzero(np.diff(bodies)) + 1).tolist(), count]
+        translation, quaternion, child_frame = self._descriptors()
+        if self._frame_array is None:
+            self._frame_array = pa.array(self.frames, pa.utf8())
         nanos = (times[samples] * 1e9).astype("timedelta64[ns]")  # as TimeColumn converts
-        time_array = pa.array(nanos, pa.duration("ns"))
         unit = pa.array(np.arange(count + 1, dtype=np.int32))  # one instance per row
         xyz = pos[samples, bodies].astype(np.float32, copy=False)
         xyzw = quat[samples, bodies][:, [1, 2, 3, 0]].astype(np.float32, copy=False)  # wxyz->
-        xyz_array = pa.ListArray.from_arrays(
-            unit, pa.FixedSizeListArray.from_arrays(pa.array(xyz.reshape(-1)), 3))
-        xyzw_array = pa.ListArray.from_arrays(
-            unit, pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))
-        for start, end in itertools.pairwise(bounds):
-            length = end - start
-            index: list[Any] = [_Prebuilt(TIMELINE, time_array.slice(start, length))]
-            columns: list[Any] = [_Prebuilt(translation, xyz_array.slice(start, length)),
-                                  _Prebuilt(quaternion, xyzw_array.slice(start, length))]
-            self.rec.send_columns(self.entities[bodies[start]], indexes=index, columns=columns)
+        columns: list[Any] = [  # `send_columns` takes anything with these columns' methods
+            _Prebuilt(translation, pa.ListArray.from_arrays(
+                unit, pa.FixedSizeListArray.from_arrays(pa.array(xyz.reshape(-1)), 3))),
+            _Prebuilt(quaternion, pa.ListArray.from_arrays(
+                unit, pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))),
+            _Prebuilt(child_frame, pa.ListArray.from_arrays(
+                unit, self._frame_array.take(pa.array(bodies)))),
+        ]
+        index: list[Any] = [_Prebuilt(TIMELINE, pa.array(nanos, pa.duration("ns")))]
+        self.rec.send_columns(BODIES, indexes=index, columns=columns)
 
-    def _descriptors(self) -> tuple[Any, Any]:
-        """The component descriptors of Transform3D's translation and quaternion."""
+    def _descriptors(self) -> tuple[Any, Any, Any]:
+        """The component descriptors of Transform3D's translation, quaternion and child
+        frame."""
         if self._pose_descriptors is None:
-            rr = self.rr
-            columns = rr.Transform3D.columns(translation=np.zeros((1, 3), np.float32),
-                                             quaternion=np.zeros((1, 4), np.float32))
-            self._pose_descriptors = tuple(c.component_descriptor() for c in columns)
+            transform = self.rr.Transform3D
+            self._pose_descriptors = (transform.descriptor_translation(),
+                                      transform.descriptor_quaternion(),
+                                      transform.descriptor_child_frame())
         return self._pose_descriptors
 
     def log(self, at: float, entity: str, kind: str, payload: dict[str, Any]) -> None:

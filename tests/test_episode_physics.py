@@ -14,6 +14,7 @@ import rerun as rr
 from scenarios import episode, scenario, symbolic
 from scenarios.records import EpisodeResult
 from scenarios.scenario import Scenario
+from tests.recorded_poses import pose_chunks, rows_per_body
 
 
 def _symbolic(s: Scenario) -> EpisodeResult:
@@ -163,7 +164,8 @@ def test_planner_failure_leaves_readable_records(
     rows = _chunks(tmp_path / "ppbr.rrd")
     # the beliefs: the prior, the one decision, held at the end
     assert rows["/log"] >= 3 and rows["/belief/r3/T"] == 3
-    assert rows["/world/bodies/cube_h0"] > 50  # the placement was recorded (60 Hz, moving)
+    poses = rows_per_body(pose_chunks(tmp_path / "ppbr.rrd"))
+    assert poses["cube_h0"] > 50  # the placement was recorded (60 Hz, moving)
 
 
 def test_perception_fault_is_reported_by_block(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -12,6 +12,7 @@ import pytest
 
 from scenarios import pose_arena, recording, recording_writer
 from scenarios.pose_arena import Arena, read_slot, release_slot
+from tests.recorded_poses import body_column, pose_chunks, rows_per_body
 
 needs_memfd = pytest.mark.skipif(not hasattr(os, "memfd_create"), reason="Linux memfds")
 
@@ -78,8 +79,6 @@ def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
     """Through the writer process, the samples travel in the arena and their poses read
     back as sampled (the box's height at each sample's time: its qpos; `xpos` after a step
     is still the pose before it); the recorder's slots go back when it closes."""
-    import rerun as rr
-
     model = mujoco.MjModel.from_xml_string(TINY)
     data = mujoco.MjData(model)
     writer = recording_writer.writer()
@@ -97,11 +96,8 @@ def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
     assert taken == 2 * pose_arena.slot_bytes(8, model.nq + 7 * model.nmocap)
     rec.close()
     assert sum(length for _, length in writer._arena._free) == free
-    written = []
-    for chunk in rr.chunk.RrdReader(tmp_path / "a.rrd").stream():
-        if chunk.entity_path == "/world/bodies/box" and not chunk.is_static:
-            batch = chunk.to_record_batch()
-            written += [row[0][2] for row in batch.column("Transform3D:translation").to_pylist()]
+    _, positions = body_column(pose_chunks(tmp_path / "a.rrd"), "box", "Transform3D:translation")
+    written = [row[0][2] for row in positions]
     assert len(written) == 30  # falling: every sample moved
     np.testing.assert_allclose(written, heights, rtol=1e-6)
 
@@ -110,8 +106,6 @@ def test_a_recorder_samples_into_the_writers_memory(tmp_path: Path) -> None:
 def test_a_recorder_never_waits_for_a_busy_slot(tmp_path: Path) -> None:
     """While the writer still holds both slots (it may still be starting), batches go down
     the pipe from the recorder's own buffers, and the file has every sample."""
-    import rerun as rr
-
     model = mujoco.MjModel.from_xml_string(TINY)
     data = mujoco.MjData(model)
     rec = recording.Recorder(tmp_path / "b.rrd", model, flush_every=4)
@@ -133,6 +127,4 @@ def test_a_recorder_never_waits_for_a_busy_slot(tmp_path: Path) -> None:
     kinds = [type(m[2]).__name__ for m in sent if m[0] == "poses"]
     # the first batch was in a slot already; then our own buffers, until a slot is free
     assert kinds[:3] == ["SlotRef", "ndarray", "ndarray"] and "SlotRef" in kinds[3:]
-    rows = sum(c.num_rows for c in rr.chunk.RrdReader(tmp_path / "b.rrd").stream()
-               if c.entity_path == "/world/bodies/box" and not c.is_static)
-    assert rows == 24
+    assert rows_per_body(pose_chunks(tmp_path / "b.rrd"))["box"] == 24

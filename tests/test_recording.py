@@ -11,6 +11,7 @@ import pytest
 import rerun as rr
 
 from scenarios import recording
+from tests.recorded_poses import POSES_ENTITY, body_column, rows_per_body
 
 TINY = """
 <mujoco>
@@ -52,10 +53,6 @@ def _chunks(path: Path) -> dict[tuple[str, bool], list]:
     return by_entity
 
 
-def _rows(chunks: dict, entity: str, static: bool = False) -> int:
-    return sum(c.num_rows for c in chunks.get((entity, static), []))
-
-
 def _column(chunks: dict, entity: str, name: str, static: bool = False) -> tuple[list, list]:
     """(sim_time in seconds, value of each row) of one component, sorted by time."""
     rows = []
@@ -66,6 +63,11 @@ def _column(chunks: dict, entity: str, name: str, static: bool = False) -> tuple
         rows.extend(zip([t / 1e9 for t in times], batch.column(name).to_pylist(), strict=True))
     rows.sort(key=lambda r: r[0])
     return [r[0] for r in rows], [r[1] for r in rows]
+
+
+def _pose(chunks: dict, body: str, name: str) -> tuple[list, list]:
+    """(sim_time in seconds, value of each row) of one pose component of `body`."""
+    return body_column(chunks.get((POSES_ENTITY, False), []), body, name)
 
 
 @pytest.fixture(scope="module")
@@ -140,19 +142,25 @@ def test_poses_only_when_a_body_moves_on_sim_time(written: tuple[Path, int]) -> 
     path, steps = written
     chunks = _chunks(path)
     samples = steps // SAMPLE_EVERY + 1
-    batch = chunks[("/world/bodies/box", False)][0].to_record_batch()
+    batch = chunks[(POSES_ENTITY, False)][0].to_record_batch()
     assert recording.TIMELINE in batch.schema.names and "step" not in batch.schema.names
-    times, translations = _column(chunks, "/world/bodies/box", "Transform3D:translation")
+    # every moving body's poses on one entity, each row naming its body's frame, which the
+    # body's own entity (its geoms) declares
+    for body in ("box", "ball", "hand", "finger"):
+        _, frame = _column(chunks, f"/world/bodies/{body}", "CoordinateFrame:frame", True)
+        assert frame == [[body]]
+    assert ("/world/bodies/box", False) not in chunks
+    times, translations = _pose(chunks, "box", "Transform3D:translation")
     assert times[0] == 0.0 and translations[0][0][2] == pytest.approx(0.3, abs=1e-6)
     assert translations[-1][0][2] == pytest.approx(0.025, abs=3e-3)  # fell onto the floor
     assert len(times) < samples  # at rest: no more rows
     # the mocap hand and the body under it move for 300 steps (30 samples) and then stop
-    hand_times, hand = _column(chunks, "/world/bodies/hand", "Transform3D:translation")
+    hand_times, hand = _pose(chunks, "hand", "Transform3D:translation")
     assert hand[0][0][0] == pytest.approx(0.0) and hand[-1][0][0] == pytest.approx(0.1)
     assert 25 <= len(hand_times) <= 32 and max(hand_times) <= 0.62
-    finger_times, finger = _column(chunks, "/world/bodies/finger", "Transform3D:translation")
+    finger_times, finger = _pose(chunks, "finger", "Transform3D:translation")
     assert finger_times == hand_times and finger[-1][0] == pytest.approx([0.1, 0.3, 0.17])
-    _, quats = _column(chunks, "/world/bodies/box", "Transform3D:quaternion")
+    _, quats = _pose(chunks, "box", "Transform3D:quaternion")
     assert np.linalg.norm(quats[-1][0]) == pytest.approx(1.0, abs=1e-5)
 
 
@@ -242,7 +250,8 @@ def test_failed_run_still_leaves_a_readable_file(tmp_path: Path) -> None:
                 rec.record_pose(data)
             raise RuntimeError("boom")
     chunks = _chunks(path)
-    assert 45 <= _rows(chunks, "/world/bodies/box") <= 50  # falling: (nearly) every sample
+    rows = rows_per_body(chunks[(POSES_ENTITY, False)])
+    assert 45 <= rows["box"] <= 50  # falling: (nearly) every sample
     _, texts = _column(chunks, "/log", "TextLog:text")
     _, levels = _column(chunks, "/log", "TextLog:level")
     assert "boom" in texts[-1][0] and levels[-1] == ["ERROR"]
@@ -276,12 +285,11 @@ def test_samples_in_batches_record_as_samples_one_by_one(tmp_path: Path) -> None
         assert rec.sample_count == len(taken) == 40
     a, b = _chunks(one), _chunks(many)
     for body in ("box", "ball", "hand", "finger"):
-        entity = f"/world/bodies/{body}"
-        assert _column(a, entity, "Transform3D:translation") == _column(
-            b, entity, "Transform3D:translation")
-        assert _column(a, entity, "Transform3D:quaternion") == _column(
-            b, entity, "Transform3D:quaternion")
-    _, hand = _column(b, "/world/bodies/hand", "Transform3D:translation")
+        assert _pose(a, body, "Transform3D:translation") == _pose(
+            b, body, "Transform3D:translation")
+        assert _pose(a, body, "Transform3D:quaternion") == _pose(
+            b, body, "Transform3D:quaternion")
+    _, hand = _pose(b, "hand", "Transform3D:translation")
     assert len(hand) > 30  # the hand moved all along
 
 
@@ -303,9 +311,9 @@ def test_episode_recording_of_the_scene(tmp_path: Path) -> None:
     # poses from t = 0, at most at the 60 Hz rate, and the hand's among them
     samples = result.sim_seconds * 60  # 55.6 Hz: a sample every 6 steps of 3 ms
     for body in ("cube_h0", "cube_r0", "hand", "link1", "link7"):
-        times, _ = _column(chunks, f"/world/bodies/{body}", "Transform3D:translation")
+        times, _ = _pose(chunks, body, "Transform3D:translation")
         assert times[0] == 0.0 and 1 < len(times) <= samples + 2
-    _, hand = _column(chunks, "/world/bodies/hand", "Transform3D:translation")
+    _, hand = _pose(chunks, "hand", "Transform3D:translation")
     assert len({tuple(np.round(p[0], 3)) for p in hand}) > 50  # the hand travels
     # the beliefs: the prior at t = 0, one row at each decision, held at the end
     decisions = [st for st in result.steps if st.actor == "robot"]

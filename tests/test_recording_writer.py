@@ -24,6 +24,7 @@ import rerun as rr
 
 from scenarios import recording, recording_writer
 from scenarios.recording_scene import SceneModel
+from tests.recorded_poses import body_column, pose_chunks, rows_per_body
 
 TINY = """
 <mujoco>
@@ -51,9 +52,11 @@ def _record(path: Path, steps: int = 120) -> None:
 
 
 def _rows(path: Path) -> Counter[str]:
+    """Rows per entity, and each body's pose rows under its name (they share one entity)."""
     rows: Counter[str] = Counter()
     for chunk in rr.chunk.RrdReader(path).stream():
         rows[chunk.entity_path] += chunk.num_rows
+    rows.update(rows_per_body(pose_chunks(path)))
     return rows
 
 
@@ -63,7 +66,7 @@ def test_the_writer_is_a_process_of_its_own(tmp_path: Path) -> None:
     assert isinstance(writer, recording_writer.ProcessWriter)
     assert writer._process.pid != os.getpid() and writer.alive
     assert writer.pid == writer._process.pid  # the process the bench reads the CPU time of
-    assert _rows(tmp_path / "a.rrd")["/world/bodies/box"] > 50  # the falling box
+    assert _rows(tmp_path / "a.rrd")["box"] > 50  # the falling box
 
 
 def test_the_thread_writer_writes_the_same_file(tmp_path: Path,
@@ -84,7 +87,7 @@ def test_a_failure_in_the_writer_reaches_the_recorder(tmp_path: Path) -> None:
     with pytest.raises(RuntimeError, match="cannot log 'Mesh3D'"):
         rec.close()
     _record(tmp_path / "next.rrd")  # the writer goes on with the next recording
-    assert _rows(tmp_path / "next.rrd")["/world/bodies/box"] > 50
+    assert _rows(tmp_path / "next.rrd")["box"] > 50
 
 
 def test_a_dead_writer_is_an_error_and_the_next_recording_starts_another(tmp_path: Path) -> None:
@@ -99,7 +102,7 @@ def test_a_dead_writer_is_an_error_and_the_next_recording_starts_another(tmp_pat
         rec.close()
     _record(tmp_path / "after.rrd")
     assert recording_writer.writer() is not writer
-    assert _rows(tmp_path / "after.rrd")["/world/bodies/box"] > 50
+    assert _rows(tmp_path / "after.rrd")["box"] > 50
 
 
 @pytest.mark.slow
@@ -133,17 +136,14 @@ def test_a_killed_parent_still_gets_its_file_closed(tmp_path: Path) -> None:
     while time.monotonic() < deadline:  # the orphaned writer finishes on its own
         try:
             rows = _rows(path)
-            if rows["/world/bodies/box"] >= 90:
+            if rows["box"] >= 90:
                 break
         except Exception:  # still being written
             pass
         time.sleep(0.2)
-    assert rows["/world/bodies/box"] >= 90  # (nearly) every sample: the box falls
-    positions = [c for c in rr.chunk.RrdReader(path).stream()
-                 if c.entity_path == "/world/bodies/box" and not c.is_static]
-    assert positions and np.isfinite(
-        positions[0].to_record_batch().column("Transform3D:translation").to_pylist()[0][0]
-    ).all()
+    assert rows["box"] >= 90  # (nearly) every sample: the box falls
+    _, positions = body_column(pose_chunks(path), "box", "Transform3D:translation")
+    assert positions and np.isfinite(positions[0][0]).all()
 
 
 def _session(path: Path, model: mujoco.MjModel) -> recording_writer.Session:
@@ -151,13 +151,13 @@ def _session(path: Path, model: mujoco.MjModel) -> recording_writer.Session:
 
 
 def test_a_pose_batch_reads_back_as_sent(tmp_path: Path) -> None:
-    """Every body's slice of the batch's Arrow columns lands on that body, row for row: the
-    samples where its pose changed cell, at their times, quaternions as xyzw."""
+    """A batch is one chunk on the bodies' entity, in time order: for each sample, a row for
+    each body whose pose changed cell, naming the body's frame, quaternions as xyzw."""
     model = mujoco.MjModel.from_xml_string(TINY.replace(
         "</worldbody>", '<body name="other" pos="1 0 0.5"><freejoint/>'
         '<geom type="sphere" size="0.05"/></body></worldbody>'))
     session = _session(tmp_path / "batch.rrd", model)
-    assert session.bodies == [1, 2]
+    assert session.bodies == [1, 2] and session.frames == ["box", "other"]
     rng = np.random.default_rng(3)
     rows = 12
     pos = rng.uniform(-1, 1, (rows, model.nbody, 3)).astype(np.float32)  # every body is sent
@@ -167,18 +167,21 @@ def test_a_pose_batch_reads_back_as_sent(tmp_path: Path) -> None:
     session.poses(pos, quat, times)
     session.close()
     assert session.rows == rows + rows - 4
-    for body, entity in zip(session.bodies, session.entities, strict=True):
-        chunks = [c.to_record_batch() for c in rr.chunk.RrdReader(tmp_path / "batch.rrd").stream()
-                  if c.entity_path == f"/{entity}" and not c.is_static]
-        assert len(chunks) == 1
-        batch = chunks[0]
+    chunks = pose_chunks(tmp_path / "batch.rrd")
+    assert len(chunks) == 1
+    batch = chunks[0].to_record_batch()
+    nanos = batch.column(recording.TIMELINE).cast("int64").to_pylist()
+    assert nanos == sorted(nanos)  # in time order (see `Session.poses`)
+    frames = [f[0] for f in batch.column("Transform3D:child_frame").to_pylist()]
+    assert frames[:2] == ["box", "other"] and frames[8:12] == ["box"] * 4  # other at rest
+    for body, frame in zip(session.bodies, session.frames, strict=True):
         kept = np.arange(rows) if body == 1 else np.r_[0:4, 8:rows]
-        nanos = batch.column(recording.TIMELINE).cast("int64").to_pylist()
-        assert nanos == [int(t * 1e9) for t in times[kept]]
-        got_pos = np.array([r[0] for r in batch.column("Transform3D:translation").to_pylist()])
-        got_quat = np.array([r[0] for r in batch.column("Transform3D:quaternion").to_pylist()])
-        np.testing.assert_array_equal(got_pos, pos[kept, body])
-        np.testing.assert_array_equal(got_quat, quat[kept, body][:, [1, 2, 3, 0]])
+        got_times, got_pos = body_column(chunks, frame, "Transform3D:translation")
+        _, got_quat = body_column(chunks, frame, "Transform3D:quaternion")
+        assert got_times == pytest.approx(list(times[kept]))
+        np.testing.assert_array_equal(np.array([r[0] for r in got_pos]), pos[kept, body])
+        np.testing.assert_array_equal(np.array([r[0] for r in got_quat]),
+                                      quat[kept, body][:, [1, 2, 3, 0]])
 
 
 def _scripted(messages: list[tuple], pending_seen: list[int]) -> tuple:
