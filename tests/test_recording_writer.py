@@ -164,16 +164,26 @@ def test_a_pose_batch_reads_back_as_sent(tmp_path: Path) -> None:
     quat = rng.uniform(-1, 1, (rows, model.nbody, 4)).astype(np.float32)
     pos[4:8, 2], quat[4:8, 2] = pos[3, 2], quat[3, 2]  # the second body rests a while
     times = np.arange(rows) * 0.05 + 1.0
+    sent = []
+    send = session.rec.send_columns
+
+    def kept_send(entity: str, *, indexes: list, columns: list) -> None:
+        sent.append((entity, indexes, columns))
+        send(entity, indexes=indexes, columns=columns)
+
+    session.rec.send_columns = kept_send  # type: ignore[method-assign]
     session.poses(pos, quat, times)
     session.close()
     assert session.rows == rows + rows - 4
+    # one send, its rows in time order (Rerun need not sort them: see `Session.poses`)
+    (entity, indexes, columns), = sent
+    assert entity == "world/bodies"
+    nanos = indexes[0].as_arrow_array().cast("int64").to_pylist()
+    assert nanos == sorted(nanos) and len(nanos) == session.rows
+    frames = [f[0] for f in columns[2].as_arrow_array().to_pylist()]
+    assert frames[:2] == ["box", "other"] and frames[8:12] == ["box"] * 4  # other at rest
     chunks = pose_chunks(tmp_path / "batch.rrd")
     assert len(chunks) == 1
-    batch = chunks[0].to_record_batch()
-    nanos = batch.column(recording.TIMELINE).cast("int64").to_pylist()
-    assert nanos == sorted(nanos)  # in time order (see `Session.poses`)
-    frames = [f[0] for f in batch.column("Transform3D:child_frame").to_pylist()]
-    assert frames[:2] == ["box", "other"] and frames[8:12] == ["box"] * 4  # other at rest
     for body, frame in zip(session.bodies, session.frames, strict=True):
         kept = np.arange(rows) if body == 1 else np.r_[0:4, 8:rows]
         got_times, got_pos = body_column(chunks, frame, "Transform3D:translation")
