@@ -386,8 +386,9 @@ def _merged_mesh(shapes: Sequence[GeomShape]) -> Any:
 
 
 def body_frame(name: str) -> str:
-    """The named coordinate frame of a moving body (Rerun's `CoordinateFrame`): its geoms are
-    drawn in it, and the body's poses set it, all on the one `BODIES` entity (`child_frame`)."""
+    """The named coordinate frame of a moving body (Rerun's `CoordinateFrame`): its geoms, on
+    the body's own entity, are drawn in it, and its poses, rows on the one `BODIES` entity
+    (`child_frame`), set it."""
     return name
 
 
