@@ -177,8 +177,8 @@ class Recorder:
             self._time = float(samples.times[-1])
 
     def flush(self) -> None:
-        """Send the buffered samples to the writer (which works out the poses and makes one
-        ``send_columns`` per body that moved)."""
+        """Send the buffered samples to the writer (which works out the poses and sends the
+        rows of the bodies that moved, one ``send_columns`` a batch)."""
         batch = self._batch()
         if batch:
             self._send(*batch)

@@ -218,16 +218,15 @@ class Session:
         rr, model = self.rr, self.model
         chunks = [_static_chunk(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP)]
         drawn = {shapes.body: shapes for shapes in body_shapes(model)}
-        moving = set(self.bodies)
+        frame_of = dict(zip(self.bodies, self.frames, strict=True))  # the moving bodies'
         for body in range(model.nbody):
             shapes = drawn.get(body)
             archetypes = shapes.archetypes if shapes is not None else ()
-            if 0 < body and body not in moving:  # its pose: model poses composed upwards
+            if body in frame_of:
+                archetypes = (rr.CoordinateFrame(frame=frame_of[body]), *archetypes)
+            elif body > 0:  # its pose: model poses composed upwards
                 pos, quat = static_world_pose(model, body)
                 archetypes = (rr.Transform3D(translation=pos, quaternion=quat), *archetypes)
-            elif body in moving:
-                frame = body_frame(name_of(model, "body", body))
-                archetypes = (rr.CoordinateFrame(frame=frame), *archetypes)
             if archetypes:
                 chunks.append(_static_chunk(f"{BODIES}/{name_of(model, 'body', body)}",
                                             *archetypes))
