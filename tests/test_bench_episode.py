@@ -135,6 +135,30 @@ def test_without_steal_time_the_bench_says_nothing_of_the_host(
     assert "its writer process" not in out
 
 
+def test_each_run_is_reported_on_stderr_as_it_ends(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """A sitting takes minutes: a line per run on stderr (the warm-up's marked as not
+    counted), counting up to every timed run; stdout holds the JSON alone."""
+    walls = iter([0.7, 0.8, *[0.25 + 0.01 * k for k in range(12)]])
+
+    def fake(name: str, record: bool, video: bool, i: int, out: Path) -> dict[str, Any]:
+        return {"wall_s": next(walls), "episode_loop_s": 0.2, "sim_s": 34.0, "bytes": {},
+                "mj_step_s": 0.2, "cpu_s": 0.25, "steal_s": None}
+
+    monkeypatch.setattr(bench, "_time_once", fake)
+    monkeypatch.setattr(bench, "SHORT_PAIRS", 2)
+    bench.run(argparse.Namespace(repeat=2, json=True))
+    captured = capsys.readouterr()
+    assert captured.out == ""  # the command prints the JSON; the suite itself prints nothing
+    lines = captured.err.splitlines()
+    assert lines[:2] == ["episode bench: warm-up, bare (not counted): 0.70 s",
+                         "episode bench: warm-up, recording (not counted): 0.80 s"]
+    assert len(lines) == 2 + 12
+    assert lines[2] == "episode bench: 1/12, round 1/2, bare (pair 1): 0.25 s"
+    assert lines[7] == "episode bench: 6/12, round 1/2, recording+video: 0.30 s"
+    assert lines[-1] == "episode bench: 12/12, round 2/2, bare (pair 2): 0.36 s"
+
+
 def test_the_physics_clock_reads_the_episode_s_time_in_mj_step() -> None:
     """From MuJoCo's own step timer: more than nothing, less than the whole episode, and the
     episode plays as without the clock (it asks for no ticks)."""

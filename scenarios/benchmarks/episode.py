@@ -27,12 +27,14 @@ describe a busy host more than the code. A recorded run also reads its writer pr
 time (`writer_cpu_s_mean`): the work the recording does on another CPU, which the episode's own
 CPU time does not count. The last line holds the figures against their targets (`TARGETS`,
 `targets` in the JSON): each figure, its limit and whether it was met.
+Each run's wall time goes to stderr as it ends (a sitting with `--repeat 3` takes minutes).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -135,19 +137,30 @@ def _round_order(i: int) -> list[tuple[str, int]]:
     return short + long if i % 2 == 0 else long[::-1] + short
 
 
+def _progress(line: str) -> None:
+    """A line on stderr as each run ends (a sitting takes minutes; stdout keeps the table or
+    the JSON alone)."""
+    print(f"episode bench: {line}", file=sys.stderr, flush=True)
+
+
 def _time_variants(repeat: int, out: Path) -> dict[str, list[dict[str, Any]]]:
     """Every variant's runs in each of `repeat` rounds (`_round_order`), so that a change of
     the machine's load falls on all of them; each run is kept with its round and pair."""
     flags = {name: (record, video) for name, record, video in VARIANTS}
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in VARIANTS}
     for name, record, video in VARIANTS[:2]:  # warm-up, untimed
-        _time_once(name, record, video, -1, out)
+        run = _time_once(name, record, video, -1, out)
+        _progress(f"warm-up, {name} (not counted): {run['wall_s']:.2f} s")
+    total = repeat * len(_round_order(0))
     count = 0
     for i in range(repeat):
         for name, pair in _round_order(i):
             run = _time_once(name, *flags[name], count, out)
             runs[name].append({**run, "round": i, "pair": pair})
             count += 1
+            which = f" (pair {pair + 1})" if pair >= 0 else ""
+            _progress(f"{count}/{total}, round {i + 1}/{repeat}, {name}{which}: "
+                      f"{run['wall_s']:.2f} s")
     return runs
 
 
