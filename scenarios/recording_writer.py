@@ -292,16 +292,18 @@ class Session:
         if self._frame_array is None:
             self._frame_array = pa.array(self.frames, pa.utf8())
         nanos = (times[samples] * 1e9).astype("timedelta64[ns]")  # as TimeColumn converts
-        unit = pa.array(np.arange(count + 1, dtype=np.int32))  # one instance per row
+        unit = pa.array(np.arange(count + 1, dtype=np.int32))  # list offsets: 0, 1, 2, ..
         xyz = pos[samples, bodies].astype(np.float32, copy=False)
         xyzw = quat[samples, bodies][:, [1, 2, 3, 0]].astype(np.float32, copy=False)  # wxyz->
+        def one_a_row(values: Any) -> Any:  # each row a list of one instance
+            return pa.ListArray.from_arrays(unit, values)
+
         columns: list[Any] = [  # `send_columns` takes anything with these columns' methods
-            _Prebuilt(translation, pa.ListArray.from_arrays(
-                unit, pa.FixedSizeListArray.from_arrays(pa.array(xyz.reshape(-1)), 3))),
-            _Prebuilt(quaternion, pa.ListArray.from_arrays(
-                unit, pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))),
-            _Prebuilt(child_frame, pa.ListArray.from_arrays(
-                unit, self._frame_array.take(pa.array(bodies)))),
+            _Prebuilt(translation, one_a_row(
+                pa.FixedSizeListArray.from_arrays(pa.array(xyz.reshape(-1)), 3))),
+            _Prebuilt(quaternion, one_a_row(
+                pa.FixedSizeListArray.from_arrays(pa.array(xyzw.reshape(-1)), 4))),
+            _Prebuilt(child_frame, one_a_row(self._frame_array.take(pa.array(bodies)))),
         ]
         index: list[Any] = [_Prebuilt(TIMELINE, pa.array(nanos, pa.duration("ns")))]
         self.rec.send_columns(BODIES, indexes=index, columns=columns)
