@@ -37,6 +37,7 @@ import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -243,47 +244,56 @@ def _mean_writer_cpu(runs: list[dict[str, Any]]) -> float | None:
     return statistics.fmean(cpus) if cpus else None
 
 
+def _recording_paired_ratio(result: dict[str, Any]) -> float | None:
+    return float(result["variants"]["recording"]["paired_ratio_median"])
+
+
+def _rrd_mb(result: dict[str, Any]) -> float | None:
+    size = result["variants"]["recording"]["bytes"].get("rrd")
+    return None if size is None else size / 1e6
+
+
+def _top_level(key: str) -> Callable[[dict[str, Any]], float | None]:
+    """A reader of the result's own `key` (None where the run lacks it)."""
+    def read(result: dict[str, Any]) -> float | None:
+        value = result.get(key)
+        return None if value is None else float(value)
+    return read
+
+
 @dataclass(frozen=True)
 class Target:
-    """A figure the benchmark is held to: `key` in the result (`_figure`), at most or at least
-    `limit`."""
+    """A figure the benchmark is held to: `read` from the result, at most or at least `limit`;
+    `key` names it in the JSON's `targets`."""
 
     key: str
     label: str
     at_most: bool
     limit: float
+    read: Callable[[dict[str, Any]], float | None]
     unit: str = ""
     digits: int = 1  # of the figure as printed
 
 
 TARGETS: tuple[Target, ...] = (
-    Target("recording_paired_ratio", "recording over bare (paired median)", True, 1.05, "x", 3),
-    Target("rrd_mb", "the recording's .rrd", True, 2.0, " MB", 2),
-    Target("real_time_factor_bare", "bare real-time factor (fastest run)", False, 90.0),
-    Target("video_frames_per_wall_s", "video frames per wall second", False, 60.0),
+    Target("recording_paired_ratio", "recording over bare (paired median)", True, 1.05,
+           _recording_paired_ratio, "x", 3),
+    Target("rrd_mb", "the recording's .rrd", True, 2.0, _rrd_mb, " MB", 2),
+    Target("real_time_factor_bare", "bare real-time factor (fastest run)", False, 90.0,
+           _top_level("real_time_factor_bare")),
+    Target("video_frames_per_wall_s", "video frames per wall second", False, 60.0,
+           _top_level("video_frames_per_wall_s")),
 )
 """The targets set for the recorded, bare and video episode: the recording's paired median,
 not its fastest run over the fastest bare, because a sitting's fastest runs can come from a
 moment the host sped up (a recorded run beating every bare run)."""
 
 
-def _figure(result: dict[str, Any], key: str) -> float | None:
-    """The figure a target's `key` names, from the result (None where the run lacks it)."""
-    recording = result["variants"]["recording"]
-    if key == "recording_paired_ratio":
-        return float(recording["paired_ratio_median"])
-    if key == "rrd_mb":
-        size = recording["bytes"].get("rrd")
-        return None if size is None else size / 1e6
-    value = result.get(key)
-    return None if value is None else float(value)
-
-
 def _targets(result: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """Each target's figure, limit and whether the figure meets it (None: no figure)."""
     checked = {}
     for target in TARGETS:
-        value = _figure(result, target.key)
+        value = target.read(result)
         met = None if value is None else (value <= target.limit if target.at_most
                                           else value >= target.limit)
         checked[target.key] = {"value": value, "limit": target.limit,
